@@ -1,0 +1,75 @@
+"""hetswarm_v0: a drone leader and a rover follower cross an obstacle field together.
+
+Documentation card
+==================
+
+Agents
+    ``drone_0 .. drone_{n_drones-1}`` (quadrotors, leaders) and ``rover_0 .. rover_{n_rovers-1}``
+    (differential-drive ground robots, followers); rover ``i`` follows drone ``i mod n_drones``.
+    Defaults: one of each. Agents collide with obstacles, the ground (drones) and each other.
+
+Physics
+    PyBullet, 240 Hz physics, 48 Hz control (``sim.sim_hz``, ``sim.ctrl_hz``; the latter must
+    divide the former). Quadrotor: CF2X-class rigid body, four rotor thrusts ``kf w^2`` and drag
+    torques ``km w^2`` applied every substep, cascaded PID flight controller. Rover: own URDF,
+    sphere wheels, PI drive controller. Obstacles: ``tall`` (block both) and ``low`` (0.3 m,
+    block rovers only), static or moving (linear, circular, waypoint patrol; pure functions of t).
+
+Action spaces (``Box(-1, 1, float32)``, out-of-range values are clipped)
+    ``action_mode="velocity"`` (default): drone ``(vx, vy, vz)`` world-frame velocity setpoint
+    in units of ``drone.max_speed_xy`` (1 m/s) and ``drone.max_speed_z`` (0.5 m/s), tracked by the
+    onboard controller (a zero action holds position); rover ``(v, w)`` forward speed in units of
+    ``rover.max_speed`` (0.8 m/s) and yaw rate in units of ``rover.max_yaw_rate`` (2 rad/s).
+    ``action_mode="low_level"``: drone four motor speeds (0 = hover rpm, +1 = max, -1 = stopped);
+    rover two wheel speeds (left, right) in units of ``max_speed / wheel_radius``.
+
+Observation spaces (float32 ``Box``; named layouts, ``env.obs_layout(agent).unpack(obs)``)
+    drone: ``position`` (3, m), ``velocity`` (3, m/s), ``goal_rel`` (3, m), ``obstacles``
+    (K x 8: nearest *tall* obstacles, see ``hetswarm_marl.envs.layout``), ``teammates``
+    (other drones: dx, dy, dz, vx, vy, vz, valid), ``time_left_frac``.
+    rover: ``position`` (2), ``heading`` (cos, sin), ``velocity`` (2), ``speed``, ``yaw_rate``,
+    ``goal_rel`` (2), ``leader_rel`` (3), ``leader_vel`` (3), ``obstacles`` (K x 8: tall *and*
+    low), ``teammates`` (other rovers: dx, dy, vx, vy, valid), ``time_left_frac``.
+    ``state()``: all observations concatenated in ``possible_agents`` order.
+
+Reward (weights in ``RewardConfig``)
+    r_i = progress * (d_goal_i(t-1) - d_goal_i(t)) + time
+          + collision * [agent i collided or left the arena]
+          + goal * [all agents at their goals]
+          + link * max(0, |p_rover - p_leader| - link_slack_m)      (rovers only)
+
+Termination and truncation (shared by the team)
+    terminated: "goal" (every agent within ``goal_tolerance_m``), "collision", "out_of_arena",
+    "link_broken" (only with ``link_break_m``). truncated: "time_limit" (``time_limit_s``).
+    Never both. ``infos[agent]["termination_reason"]`` says which; infos also carry position,
+    velocity, min_clearance (centre-to-surface, m), collided_with, at_goal, goal_distance,
+    link_length.
+
+Arguments (``EnvConfig``)
+    scenario: family ("static", "dynamic" (default), "failure": a new layout per reset), a
+    builtin name, a YAML/JSON file, a ``ScenarioSpec`` or a ``GeneratorConfig``;
+    n_drones, n_rovers; action_mode; render_mode (None, "rgb_array", "human" -- needs a display);
+    link_break_m; sim, drone, rover, obs, reward (dataclasses or dicts).
+
+Version history
+    v0: first release.
+"""
+
+from __future__ import annotations
+
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv
+
+
+def parallel_env(**kwargs) -> HetSwarmParallelEnv:
+    """The ParallelEnv (keyword arguments: see the card above)."""
+    return HetSwarmParallelEnv(**kwargs)
+
+
+def raw_env(**kwargs):
+    """The AEC version, by PettingZoo's conversion."""
+    return parallel_to_aec(parallel_env(**kwargs))
+
+
+env = raw_env

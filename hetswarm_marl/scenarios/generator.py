@@ -1,0 +1,274 @@
+"""Seeded scenario generator: obstacle fields of a given density and motion, paper-sized.
+
+Every layout is a pure function of ``(GeneratorConfig, np.random.Generator)``. Routes run along
+x across a 10 m x 6 m arena (8-9 m for the drone, as in the paper's 8-12 m trajectories).
+Obstacle radii are drawn from a small set so PyBullet bodies can be pooled across resets.
+
+Families:
+- ``static``: tall + low obstacles, none moving.
+- ``dynamic``: some obstacles move back and forth across the route slower than the agents
+  (``speed_ratio`` < 1), as in the paper's dynamic runs.
+- ``failure``: in addition, one tall obstacle *faster* than the agents (``speed_ratio`` > 1)
+  sweeps across the route, timed to arrive when the agents do: the case where the paper's
+  expert fails.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from hetswarm_marl.scenarios.spec import (
+    AgentSpec,
+    Arena,
+    ObstacleSpec,
+    ScenarioSpec,
+    swept_clearance,
+    swept_gap,
+)
+from hetswarm_marl.scenarios.team import expand_team
+from hetswarm_marl.sim.motion import Motion
+
+RADII_M = (0.15, 0.2, 0.25)
+FAMILIES = ("static", "dynamic", "failure")
+
+
+@dataclass(frozen=True)
+class GeneratorConfig:
+    """Parameters of a generated scenario family (lengths in m, speeds in m/s)."""
+
+    family: str = "dynamic"
+    n_tall: int = 12
+    """Tall obstacles (block both agents)."""
+    n_low: int = 8
+    """Low ground obstacles (block rovers only)."""
+    n_moving: int = 4
+    """How many of the obstacles move (half tall, half low); ignored for ``static``."""
+    speed_ratio: float = 0.6
+    """Moving obstacles' speed / ``cruise_speed``; for ``failure`` the crossing obstacle's."""
+    background_speed_ratio: float = 0.6
+    """``failure`` only: speed ratio of the other moving obstacles."""
+    cruise_speed: float = 0.4
+    """Agents' nominal speed, used to scale obstacle speeds and time crossings."""
+    min_gap_m: float = 0.55
+    """Minimum free gap between obstacle surfaces (the rover is 0.3 m wide)."""
+    start_clearance_m: float = 0.7
+    """Minimum clearance of obstacles (including their sweep) from starts and goals."""
+    arena: Arena = Arena()
+    flight_height_m: float = 1.0
+    time_limit_s: float = 60.0
+    rover_offset_m: float = 0.5
+    """Lateral offset of the rover's start and goal from the drone's."""
+    route_y: tuple[float, float] | None = None
+    """Fixed (start y, goal y) of the drone's route; drawn at random when None."""
+
+    def __post_init__(self) -> None:
+        if self.family not in FAMILIES:
+            raise ValueError(f"GeneratorConfig.family: {self.family!r} not in {FAMILIES}")
+        for name in ("n_tall", "n_low", "n_moving"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"GeneratorConfig.{name}: must be >= 0")
+        if self.speed_ratio < 0 or self.cruise_speed <= 0:
+            raise ValueError("GeneratorConfig.speed_ratio must be >= 0 and cruise_speed > 0")
+
+
+def generate_scenario(
+    cfg: GeneratorConfig,
+    rng: np.random.Generator,
+    name: str = "",
+    n_drones: int = 1,
+    n_rovers: int = 1,
+) -> ScenarioSpec:
+    """Draw one scenario of the family ``cfg.family`` for a team of the given size."""
+    a = cfg.arena
+    y0 = float(rng.uniform(a.y_min + 1.2, a.y_max - 1.2))
+    y1 = float(rng.uniform(a.y_min + 1.2, a.y_max - 1.2))
+    if cfg.route_y is not None:
+        y0, y1 = cfg.route_y
+    drone = AgentSpec(start=(a.x_min + 0.7, y0), goal=(a.x_max - 0.7, y1))
+    off = cfg.rover_offset_m
+    rover = AgentSpec(start=(drone.start[0], y0 - off), goal=(drone.goal[0], y1 - off))
+    team = expand_team(
+        ScenarioSpec(name="", drones=(drone,), rovers=(rover,), arena=a), n_drones, n_rovers
+    )
+    keep_clear = [pt for ag in team.drones + team.rovers for pt in (ag.start, ag.goal)]
+    obstacles: list[ObstacleSpec] = []
+    movers = _moving_plan(cfg)
+    if cfg.family == "failure":
+        obstacles.append(_crossing(cfg, rng, drone, fast=True))
+    for kind, n in (("tall", cfg.n_tall), ("low", cfg.n_low)):
+        for _ in range(n):
+            moving = movers.get(kind, 0) > 0
+            ob = _place(cfg, rng, kind, moving, drone, obstacles, keep_clear)
+            if ob is not None:
+                obstacles.append(ob)
+                if ob.moving:
+                    movers[kind] -= 1
+    label = name or f"{cfg.family}-r{cfg.speed_ratio:g}"
+    ratio = None if cfg.family == "static" else cfg.speed_ratio
+    return ScenarioSpec(
+        name=label,
+        drones=team.drones,
+        rovers=team.rovers,
+        obstacles=tuple(obstacles),
+        arena=a,
+        flight_height_m=cfg.flight_height_m,
+        time_limit_s=cfg.time_limit_s,
+        family=cfg.family,
+        speed_ratio=ratio,
+    )
+
+
+def _moving_plan(cfg: GeneratorConfig) -> dict[str, int]:
+    if cfg.family == "static":
+        return {"tall": 0, "low": 0}
+    n = cfg.n_moving - (1 if cfg.family == "failure" else 0)
+    tall = min(cfg.n_tall, (n + 1) // 2)
+    return {"tall": tall, "low": min(cfg.n_low, n - tall)}
+
+
+def _route_point(drone: AgentSpec, f: float) -> tuple[float, float]:
+    (sx, sy), (gx, gy) = drone.start, drone.goal
+    return (sx + f * (gx - sx), sy + f * (gy - sy))
+
+
+def _crossing(
+    cfg: GeneratorConfig, rng: np.random.Generator, drone: AgentSpec, fast: bool
+) -> ObstacleSpec:
+    """A tall obstacle sweeping across the route, timed to meet the agents mid-route."""
+    f = float(rng.uniform(0.4, 0.6))
+    cx, cy = _route_point(drone, f)
+    half = 2.0
+    speed = cfg.speed_ratio * cfg.cruise_speed
+    arrival = f * math.dist(drone.start, drone.goal) / cfg.cruise_speed
+    # ping-pong from (cx, cy - half) to (cx, cy + half): centre crossed at s = half (+ 2*half*k)
+    direction = 1.0 if rng.uniform() < 0.5 else -1.0
+    a, b = (cx, cy - direction * half), (cx, cy + direction * half)
+    lap = 4 * half / speed
+    phase = (half / speed - arrival) % lap
+    phase += float(rng.uniform(-0.15, 0.15)) * half / speed
+    radius = 0.25 if fast else float(rng.choice(RADII_M))
+    return ObstacleSpec(
+        kind="tall",
+        position=(cx, cy),
+        radius=radius,
+        motion=Motion(kind="linear", speed=speed, phase_s=phase, points=(a, b)),
+    )
+
+
+def _place(cfg, rng, kind, moving, drone, placed, keep_clear) -> ObstacleSpec | None:
+    if not moving:
+        return _place_static(cfg, rng, kind, drone, placed, keep_clear)
+    a = cfg.arena
+    for _ in range(200):
+        radius = float(rng.choice(RADII_M))
+        # concentrate obstacles around the route, as in the paper's fields
+        f = float(rng.uniform(0.12, 0.88))
+        rx, ry = _route_point(drone, f)
+        y = float(np.clip(ry + rng.normal(0.0, 1.0), a.y_min + 0.4, a.y_max - 0.4))
+        pos = (rx, y)
+        motion = Motion()
+        if moving:
+            amp = float(rng.uniform(0.8, 1.4))
+            ratio = cfg.background_speed_ratio if cfg.family == "failure" else cfg.speed_ratio
+            speed = ratio * cfg.cruise_speed
+            motion = Motion(
+                kind="linear",
+                speed=speed,
+                phase_s=float(rng.uniform(0.0, 4 * amp / max(speed, 1e-6))),
+                points=((rx, y - amp), (rx, y + amp)),
+            )
+        ob = ObstacleSpec(kind=kind, position=pos, radius=radius, motion=motion)
+        if _fits(ob, placed, keep_clear, cfg):
+            return ob
+    return None
+
+
+def _place_static(cfg, rng, kind, drone, placed, keep_clear, batch: int = 64, tries: int = 4):
+    """Static obstacle: draw candidates in batches and test them all at once (vectorised)."""
+    a = cfg.arena
+    (sx, sy), (gx, gy) = drone.start, drone.goal
+    segs, seg_r, seg_need = _placed_segments(placed, cfg)
+    keep = np.asarray(keep_clear, float)
+    for _ in range(tries):
+        radius = rng.choice(RADII_M, batch)
+        f = rng.uniform(0.12, 0.88, batch)
+        x = sx + f * (gx - sx)
+        y = np.clip(sy + f * (gy - sy) + rng.normal(0.0, 1.0, batch), a.y_min + 0.4, a.y_max - 0.4)
+        c = np.stack([x, y], axis=1)
+        ok = (x >= a.x_min + radius) & (x <= a.x_max - radius)
+        ok &= (y >= a.y_min + radius) & (y <= a.y_max - radius)
+        d_keep = np.linalg.norm(c[:, None, :] - keep[None, :, :], axis=-1).min(axis=1) - radius
+        ok &= d_keep >= cfg.start_clearance_m
+        if len(segs):
+            d = _point_segment_distances(c, segs) - radius[:, None] - seg_r[None, :]
+            ok &= (d >= seg_need[None, :]).all(axis=1)
+        hits = np.flatnonzero(ok)
+        if hits.size:
+            i = int(hits[0])
+            return ObstacleSpec(
+                kind=kind, position=(float(x[i]), float(y[i])), radius=float(radius[i])
+            )
+    return None
+
+
+def _placed_segments(placed, cfg: GeneratorConfig):
+    """Every placed obstacle's swept path as segments (S, 2, 2), its radius and required gap."""
+    segs, radii, need = [], [], []
+    for ob in placed:
+        pts = ob.motion.swept_points(ob.position)
+        pairs = list(zip(pts, pts[1:], strict=False)) or [(pts[0], pts[0])]
+        for p0, p1 in pairs:
+            segs.append((p0, p1))
+            radii.append(ob.bounding_radius)
+            need.append(0.1 if ob.moving else cfg.min_gap_m)
+    return np.asarray(segs, float).reshape(-1, 2, 2), np.asarray(radii), np.asarray(need)
+
+
+def _point_segment_distances(c: np.ndarray, segs: np.ndarray) -> np.ndarray:
+    """Distances (M, S) from points (M, 2) to segments (S, 2, 2)."""
+    a, b = segs[:, 0, :], segs[:, 1, :]
+    ab = b - a
+    denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12)
+    ap = c[:, None, :] - a[None, :, :]
+    f = np.clip(np.einsum("msj,sj->ms", ap, ab) / denom[None, :], 0.0, 1.0)
+    closest = a[None, :, :] + f[..., None] * ab[None, :, :]
+    return np.linalg.norm(c[:, None, :] - closest, axis=-1)
+
+
+def _fits(ob: ObstacleSpec, placed, keep_clear, cfg: GeneratorConfig) -> bool:
+    a = cfg.arena
+    for p in ob.motion.swept_points(ob.position):
+        if not a.contains(p[0], p[1], margin=ob.radius):
+            return False
+    if any(swept_clearance(ob, p) < cfg.start_clearance_m for p in keep_clear):
+        return False
+    reach = _reach(ob)
+    for other in placed:
+        # moving obstacles may pass near others, but never through one
+        need = 0.1 if (ob.moving or other.moving) else cfg.min_gap_m
+        if math.dist(ob.position, other.position) > reach + _reach(other) + need:
+            continue  # cheap reject: their swept discs are apart
+        if swept_gap(ob, other) < need:
+            return False
+    return True
+
+
+def _reach(ob: ObstacleSpec) -> float:
+    """Radius around ``ob.position`` that contains everything the obstacle can cover."""
+    pts = ob.motion.swept_points(ob.position)
+    return max(math.dist(ob.position, p) for p in pts) + ob.bounding_radius
+
+
+def family_config(family: str, **overrides) -> GeneratorConfig:
+    """The default ``GeneratorConfig`` of a family, with overrides."""
+    base = {
+        "static": GeneratorConfig(family="static", n_tall=12, n_low=8, n_moving=0),
+        "dynamic": GeneratorConfig(family="dynamic"),
+        "failure": GeneratorConfig(family="failure", speed_ratio=2.0),
+    }
+    if family not in base:
+        raise ValueError(f"unknown scenario family {family!r}; valid: {sorted(base)}")
+    return replace(base[family], **overrides)

@@ -1,0 +1,111 @@
+"""Scenario files: round trip, and errors that name the file and the field."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+
+import hetswarm_marl
+from hetswarm_marl.scenarios import builtin_names, load_builtin, load_scenario, save_scenario
+
+GOOD = {
+    "name": "mine",
+    "arena": {"x_min": 0, "x_max": 10, "y_min": -3, "y_max": 3},
+    "drones": [{"start": [0.5, 0.0], "goal": [9.5, 0.0]}],
+    "rovers": [{"start": [0.5, -0.6], "goal": [9.5, -0.6]}],
+    "obstacles": [
+        {"kind": "tall", "position": [3.0, 0.5], "radius": 0.2},
+        {"kind": "low", "shape": "box", "position": [5.0, -0.5], "half_extents": [0.2, 0.3]},
+        {
+            "kind": "tall",
+            "position": [6.0, 0.0],
+            "motion": {"kind": "linear", "speed": 0.6, "points": [[6.0, -2.0], [6.0, 2.0]]},
+        },
+    ],
+}
+
+
+def _write(tmp_path, data, suffix=".yaml"):
+    path = tmp_path / f"scenario{suffix}"
+    path.write_text(json.dumps(data) if suffix == ".json" else yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize("suffix", [".yaml", ".json"])
+def test_file_loads_and_round_trips(tmp_path, suffix):
+    spec = load_scenario(_write(tmp_path, GOOD, suffix))
+    assert spec.name == "mine" and len(spec.obstacles) == 3 and spec.obstacles[2].moving
+    out = tmp_path / f"again{suffix}"
+    save_scenario(spec, out)
+    assert load_scenario(out) == spec
+
+
+def test_env_runs_a_user_scenario_file(tmp_path):
+    env = hetswarm_marl.parallel_env(scenario=str(_write(tmp_path, GOOD)))
+    env.reset(seed=0)
+    assert env.scenario.name == "mine"
+    env.close()
+
+
+def _broken(**changes):
+    data = json.loads(json.dumps(GOOD))
+    for path, value in changes.items():
+        node = data
+        keys = path.split("__")
+        for k in keys[:-1]:
+            node = node[int(k)] if k.isdigit() else node[k]
+        last = keys[-1]
+        if value is KeyError:
+            del node[last]
+        else:
+            node[int(last) if last.isdigit() else last] = value
+    return data
+
+
+@pytest.mark.parametrize(
+    "changes,field",
+    [
+        ({"obstacles__0__position": [0.6, 0.0]}, "obstacles[0]"),  # overlaps the drone's start
+        ({"drones__0__goal": [12.0, 0.0]}, "drones[0].goal"),  # outside the arena
+        ({"obstacles__1__colour": "red"}, "obstacles[1]"),  # unknown key
+        ({"speed_limit": 3}, "<root>"),  # unknown top-level key
+        ({"obstacles__0__kind": "medium"}, "obstacles[0].kind"),
+        ({"obstacles__2__motion__points": [[6.0, -2.0]]}, "obstacles[2].motion.points"),
+        ({"rovers__0__start": KeyError}, "rovers[0].start"),
+        ({"obstacles__0__radius": "big"}, "obstacles[0].radius"),
+        ({"time_limit_s": -1}, "time_limit_s"),
+    ],
+)
+def test_bad_files_name_file_and_field(tmp_path, changes, field):
+    path = _write(tmp_path, _broken(**changes))
+    with pytest.raises(ValueError) as err:
+        load_scenario(path)
+    assert str(path) in str(err.value)
+    assert field in str(err.value)
+
+
+def test_invalid_yaml_and_missing_file(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("drones: [unclosed")
+    with pytest.raises(ValueError, match="bad.yaml"):
+        load_scenario(bad)
+    with pytest.raises(FileNotFoundError, match="nope.yaml"):
+        load_scenario(tmp_path / "nope.yaml")
+
+
+def test_builtins_match_the_paper_layouts():
+    names = builtin_names()
+    assert {"paper-static-a", "paper-static-b", "paper-static-c", "paper-static-d"} <= set(names)
+    for n in names:
+        spec = load_builtin(n)
+        route = abs(spec.drones[0].goal[0] - spec.drones[0].start[0])
+        assert 8.0 <= route <= 12.0  # the paper's 8-12 m routes
+        kinds = {o.kind for o in spec.obstacles}
+        assert kinds == {"tall", "low"}
+    dyn = load_builtin("paper-dynamic-dense")
+    moving = [o for o in dyn.obstacles if o.moving]
+    assert {o.kind for o in moving} == {"tall", "low"}
+    with pytest.raises(ValueError, match="paper-static-a"):
+        load_builtin("paper-static-z")
