@@ -132,9 +132,13 @@ class Quadrotor:
         # R columns: world coords of body axes. R_d = [b1 b2 b3].
         rc = ((r[0], r[3], r[6]), (r[1], r[4], r[7]), (r[2], r[5], r[8]))  # columns of R
         rd = (b1, b2, b3)
-        # e_R = 0.5 vee(R_d^T R - R^T R_d); entry (i, j) of R_d^T R is rd[i] . rc[j]
-        m = [[_dot(rd[i], rc[j]) - _dot(rc[i], rd[j]) for j in range(3)] for i in range(3)]
-        e = (0.5 * m[2][1], 0.5 * m[0][2], 0.5 * m[1][0])
+        # e_R = 0.5 vee(R_d^T R - R^T R_d); entry (i, j) of R_d^T R is rd[i] . rc[j], and vee
+        # reads entries (2, 1), (0, 2), (1, 0) of the skew matrix
+        e = (
+            0.5 * (_dot(rd[2], rc[1]) - _dot(rc[2], rd[1])),
+            0.5 * (_dot(rd[0], rc[2]) - _dot(rc[0], rd[2])),
+            0.5 * (_dot(rd[1], rc[0]) - _dot(rc[1], rd[0])),
+        )
         # body rates = R^T omega_world
         w = (_dot(rc[0], ang), _dot(rc[1], ang), _dot(rc[2], ang))
         return tuple(-pr.att_kp[i] * e[i] - pr.att_kd[i] * w[i] for i in range(3))

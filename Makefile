@@ -1,0 +1,28 @@
+# Set-up and the two everyday jobs. `make eval` and `make test` create .venv on first use.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+# torch is pinned to the CPU wheel that lies on the project's machines (see README).
+EXTRAS := train,eval,dev
+
+.PHONY: eval test lint bench install
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet "torch==2.13.0" -e ".[$(EXTRAS)]"
+	touch $@
+
+install: $(BIN)/.installed
+
+eval: $(BIN)/.installed
+	$(BIN)/python -m eval
+
+test: $(BIN)/.installed
+	$(BIN)/python -m pytest
+
+lint: $(BIN)/.installed
+	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+
+bench: $(BIN)/.installed
+	$(BIN)/python tools/bench_env.py
