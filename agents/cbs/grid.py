@@ -1,0 +1,200 @@
+"""Occupancy grids of a scenario for the CBS planner.
+
+Two layers:
+
+- ground (2D, shape ``(nx, ny)``) for rovers: tall and low obstacles, inflated by the rover's
+  body radius plus a margin;
+- air (3D, shape ``(nx, ny, nz)``) for drones: tall obstacles only (drones fly over low ones),
+  inflated by the drone's radius plus a margin, on a few altitude levels. One level is exactly
+  the scenario's flight height.
+
+Cell ``(ix, iy[, iz])`` has its centre at ``(x_min + (ix + 0.5) * res, y_min + (iy + 0.5) * res
+[, z_levels[iz]])``. A cell is occupied when its centre lies within the inflation distance of an
+obstacle's surface or of the arena's boundary.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hetswarm_marl.scenarios.spec import Arena, ObstacleSpec, ScenarioSpec
+
+ROVER_RADIUS_M = 0.222
+"""Default rover body radius (m): half the diagonal of the 0.36 m x 0.26 m chassis."""
+DRONE_RADIUS_M = 0.06
+"""Default drone collision radius (m)."""
+
+
+@dataclass(frozen=True)
+class GridParams:
+    """How a scenario is rasterised."""
+
+    resolution: float = 0.1
+    """Cell edge length (m)."""
+    margin: float = 0.08
+    """Extra clearance added to the robot radius when inflating obstacles (m)."""
+    rover_radius: float = ROVER_RADIUS_M
+    """Rover body radius used for the ground layer (m)."""
+    drone_radius: float = DRONE_RADIUS_M
+    """Drone radius used for the air layer (m)."""
+    z_min: float = 0.3
+    """Lowest altitude level of the air layer (m)."""
+    z_max: float | None = None
+    """Highest altitude allowed (m); ``None``: the arena's ceiling minus the drone inflation."""
+    z_step: float = 0.4
+    """Spacing of the air layer's altitude levels (m)."""
+    inflate_boundary: bool = True
+    """Also block cells closer than the inflation distance to the arena's edges."""
+
+    def __post_init__(self) -> None:
+        if not self.resolution > 0:
+            raise ValueError(f"GridParams.resolution must be positive, got {self.resolution}")
+        if self.margin < 0 or self.rover_radius < 0 or self.drone_radius < 0:
+            raise ValueError("GridParams.margin, rover_radius and drone_radius must be >= 0")
+        if not self.z_step > 0:
+            raise ValueError(f"GridParams.z_step must be positive, got {self.z_step}")
+
+
+@dataclass(frozen=True, eq=False)
+class OccupancyGrid:
+    """A 2D or 3D boolean occupancy grid with world <-> cell conversions."""
+
+    occupied: np.ndarray
+    """``True`` where the robot's centre may not be; shape ``(nx, ny)`` or ``(nx, ny, nz)``."""
+    origin: tuple[float, float]
+    """World (x, y) of the grid's lower corner (m)."""
+    resolution: float
+    """Cell edge length (m)."""
+    inflation: float
+    """Distance obstacles were grown by (m)."""
+    z_levels: tuple[float, ...] = ()
+    """Altitude of each level (m); empty for a 2D grid."""
+
+    @property
+    def ndim(self) -> int:
+        return self.occupied.ndim
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(int(n) for n in self.occupied.shape)
+
+    def world_to_cell(self, p: tuple[float, ...] | np.ndarray) -> tuple[int, ...]:
+        """Cell containing world point ``p`` ((x, y) or (x, y, z)), clamped into the grid."""
+        nx, ny = self.shape[:2]
+        ix = _clamp(math.floor((float(p[0]) - self.origin[0]) / self.resolution), nx)
+        iy = _clamp(math.floor((float(p[1]) - self.origin[1]) / self.resolution), ny)
+        if self.ndim == 2:
+            return (ix, iy)
+        if len(p) < 3:
+            raise ValueError(f"a 3D grid needs (x, y, z), got {tuple(p)}")
+        iz = int(np.argmin(np.abs(np.asarray(self.z_levels) - float(p[2]))))
+        return (ix, iy, iz)
+
+    def cell_to_world(self, cell: tuple[int, ...]) -> tuple[float, ...]:
+        """World coordinates of a cell's centre."""
+        x = self.origin[0] + (cell[0] + 0.5) * self.resolution
+        y = self.origin[1] + (cell[1] + 0.5) * self.resolution
+        if self.ndim == 2:
+            return (x, y)
+        return (x, y, self.z_levels[cell[2]])
+
+    def is_free(self, cell: tuple[int, ...]) -> bool:
+        """Inside the grid and not occupied."""
+        if any(c < 0 or c >= n for c, n in zip(cell, self.shape, strict=True)):
+            return False
+        return not bool(self.occupied[cell])
+
+    def nearest_free(self, cell: tuple[int, ...], max_radius: int = 10) -> tuple[int, ...] | None:
+        """The free cell nearest to ``cell`` (within ``max_radius`` cells), or ``None``."""
+        if self.is_free(cell):
+            return cell
+        free = np.argwhere(~self.occupied)
+        if len(free) == 0:
+            return None
+        d2 = np.sum((free - np.asarray(cell)) ** 2, axis=1)
+        k = int(np.argmin(d2))
+        if d2[k] > max_radius * max_radius:
+            return None
+        return tuple(int(v) for v in free[k])
+
+
+def ground_grid(
+    spec: ScenarioSpec, params: GridParams | None = None, t: float = 0.0
+) -> OccupancyGrid:
+    """2D grid for rovers at time ``t``: tall and low obstacles, inflated."""
+    params = params or GridParams()
+    inflation = params.rover_radius + params.margin
+    xs, ys = _centres(spec.arena, params.resolution)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    occ = _boundary(spec.arena, gx, gy, inflation) if params.inflate_boundary else gx < -np.inf
+    for ob in spec.obstacles:
+        occ |= _surface_distance(ob, gx, gy, t) <= inflation
+    return OccupancyGrid(occ, (spec.arena.x_min, spec.arena.y_min), params.resolution, inflation)
+
+
+def air_grid(spec: ScenarioSpec, params: GridParams | None = None, t: float = 0.0) -> OccupancyGrid:
+    """3D grid for drones at time ``t``: tall obstacles only, inflated, on altitude levels."""
+    params = params or GridParams()
+    inflation = params.drone_radius + params.margin
+    levels = altitude_levels(spec, params)
+    xs, ys = _centres(spec.arena, params.resolution)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    plane = _boundary(spec.arena, gx, gy, inflation) if params.inflate_boundary else gx < -np.inf
+    occ = np.repeat(plane[:, :, None], len(levels), axis=2)
+    z = np.asarray(levels)
+    for ob in spec.obstacles:
+        if ob.kind != "tall":
+            continue
+        foot = _surface_distance(ob, gx, gy, t) <= inflation
+        below_top = z <= ob.height_m + inflation
+        occ |= foot[:, :, None] & below_top[None, None, :]
+    origin = (spec.arena.x_min, spec.arena.y_min)
+    return OccupancyGrid(occ, origin, params.resolution, inflation, tuple(levels))
+
+
+def altitude_levels(spec: ScenarioSpec, params: GridParams) -> list[float]:
+    """Levels ``flight_height + k * z_step`` that lie in ``[z_min, z_max]`` (m), ascending."""
+    top = params.z_max
+    if top is None:
+        top = spec.arena.z_max - params.drone_radius - params.margin
+    h = spec.flight_height_m
+    below = math.floor((h - params.z_min) / params.z_step + 1e-9)
+    above = math.floor((top - h) / params.z_step + 1e-9)
+    return [h + k * params.z_step for k in range(-max(below, 0), max(above, 0) + 1)]
+
+
+def _centres(arena: Arena, res: float) -> tuple[np.ndarray, np.ndarray]:
+    nx = max(1, math.ceil((arena.x_max - arena.x_min) / res - 1e-9))
+    ny = max(1, math.ceil((arena.y_max - arena.y_min) / res - 1e-9))
+    xs = arena.x_min + (np.arange(nx) + 0.5) * res
+    ys = arena.y_min + (np.arange(ny) + 0.5) * res
+    return xs, ys
+
+
+def _boundary(arena: Arena, gx: np.ndarray, gy: np.ndarray, inflation: float) -> np.ndarray:
+    inside = (
+        (gx >= arena.x_min + inflation)
+        & (gx <= arena.x_max - inflation)
+        & (gy >= arena.y_min + inflation)
+        & (gy <= arena.y_max - inflation)
+    )
+    return ~inside
+
+
+def _surface_distance(ob: ObstacleSpec, gx: np.ndarray, gy: np.ndarray, t: float) -> np.ndarray:
+    """Vectorised ``spec.surface_distance`` over arrays of points (m)."""
+    cx, cy = ob.motion.position_at(ob.position, t)
+    dx, dy = gx - cx, gy - cy
+    if ob.shape == "cylinder":
+        return np.hypot(dx, dy) - ob.radius
+    hx, hy = ob.half_extents
+    qx, qy = np.abs(dx) - hx, np.abs(dy) - hy
+    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+    return outside + np.minimum(np.maximum(qx, qy), 0.0)
+
+
+def _clamp(i: int, n: int) -> int:
+    return min(max(i, 0), n - 1)
