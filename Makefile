@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 # torch is pinned to the CPU wheel that lies on the project's machines (see README).
 EXTRAS := train,eval,dev
 
-.PHONY: eval test lint bench install
+.PHONY: eval test lint bench install extras
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,10 +15,14 @@ $(BIN)/.installed: pyproject.toml
 
 install: $(BIN)/.installed
 
+# the MARL libraries of examples/ (TorchRL, SuperSuit in .venv; RLlib, BenchMARL in .venvs/)
+extras: $(BIN)/.installed
+	PYTHON=$(BIN)/python BASE_PYTHON=$(PYTHON) bash examples/install_extras.sh
+
 eval: $(BIN)/.installed
 	$(BIN)/python -m eval
 
-test: $(BIN)/.installed
+test: extras
 	$(BIN)/python -m pytest
 
 lint: $(BIN)/.installed

@@ -7,6 +7,7 @@ aec = hetswarm_marl.env()                     # AEC version
 
 import logging
 
+from hetswarm_marl import registration  # noqa: F401  (PettingZoo registry)
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs.hetswarm_v0 import env, parallel_env, raw_env
 
