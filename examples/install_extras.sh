@@ -9,7 +9,8 @@
 #
 # Where a library pins something the project's own venv cannot have, it gets a venv of its own
 # under .venvs/ (created with the base interpreter, the package installed editable into it):
-#   main       .venv               torchrl + tensordict (TorchRL example), supersuit (SB3 example)
+#   main       .venv               torchrl + tensordict (TorchRL example), supersuit (SB3 example),
+#                                  ray[default] (eval's Ray backend, tested on a local instance)
 #   rllib      .venvs/rllib        ray[rllib]: pins gymnasium==1.2.2 (the project has 1.4)
 #   benchmarl  .venvs/benchmarl    benchmarl 1.5.2: pins torchrl<0.12 (so tensordict<0.12)
 #
@@ -23,7 +24,7 @@ PY="${PYTHON:-$ROOT/.venv/bin/python}"
 BASE_PYTHON="${BASE_PYTHON:-python3}"
 TORCH_PIN="torch==2.13.0"
 
-MAIN_REQS=("torchrl==0.15.0" "tensordict==0.15.7" "supersuit==3.11.0")
+MAIN_REQS=("torchrl==0.15.0" "tensordict==0.15.7" "supersuit==3.11.0" "ray[default]==2.61.0")
 RLLIB_REQS=("ray[rllib]==2.61.0")
 BENCHMARL_REQS=("benchmarl==1.5.2" "torchrl==0.11.1" "tensordict==0.11.0")
 

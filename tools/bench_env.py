@@ -21,7 +21,13 @@ import numpy as np
 
 import hetswarm_marl
 
-GOALS = {"steps_per_s": 3000.0, "ratio": 1.3, "reset_ms": 2.0, "mb_per_env": 45.0, "expert_us": 30.0}
+GOALS = {
+    "steps_per_s": 3000.0,
+    "ratio": 1.3,
+    "reset_ms": 2.0,
+    "mb_per_env": 45.0,
+    "expert_us": 30.0,
+}
 
 
 def bench_steps(n_steps: int, seed: int = 0) -> dict[str, float]:
@@ -29,7 +35,10 @@ def bench_steps(n_steps: int, seed: int = 0) -> dict[str, float]:
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     pool = [
-        {a: rng.uniform(-1, 1, env.action_space(a).shape).astype(np.float32) for a in env.possible_agents}
+        {
+            a: rng.uniform(-1, 1, env.action_space(a).shape).astype(np.float32)
+            for a in env.possible_agents
+        }
         for _ in range(256)
     ]
     world = env.world
@@ -129,15 +138,26 @@ def main() -> None:
     mem = bench_memory()
     expert = bench_expert()
     rows = [
-        ("env steps/s (random actions, dynamic family, 5 substeps)", f"{steps['steps_per_s']:.0f}",
-         f">= {GOALS['steps_per_s']:.0f}"),
+        (
+            "env steps/s (random actions, dynamic family, 5 substeps)",
+            f"{steps['steps_per_s']:.0f}",
+            f">= {GOALS['steps_per_s']:.0f}",
+        ),
         ("env step (us)", f"{steps['us_per_step']:.0f}", ""),
-        ("stepSimulation inside those env steps (us/step)", f"{steps['physics_us_per_step']:.0f}", ""),
+        (
+            "stepSimulation inside those env steps (us/step)",
+            f"{steps['physics_us_per_step']:.0f}",
+            "",
+        ),
         ("bare stepSimulation x5, same world (us)", f"{steps['bare_us_per_step']:.0f}", ""),
         ("env step / physics inside it", f"{ratio_inside:.2f}x", f"<= {GOALS['ratio']}x"),
         ("env step / bare loop", f"{ratio_bare:.2f}x", f"<= {GOALS['ratio']}x"),
         ("reset, fixed scenario (ms, median)", f"{reset_fixed:.2f}", f"< {GOALS['reset_ms']}"),
-        ("reset, generated layout per reset (ms, median)", f"{reset_gen:.2f}", f"< {GOALS['reset_ms']}"),
+        (
+            "reset, generated layout per reset (ms, median)",
+            f"{reset_gen:.2f}",
+            f"< {GOALS['reset_ms']}",
+        ),
         ("memory per env (MB RSS)", f"{mem:.1f}", f"<= {GOALS['mb_per_env']:.0f}"),
     ]
     for agent, us in (expert or {}).items():
