@@ -1,0 +1,30 @@
+"""The paper's expert controller (HetSwarm): APF leader drone, impedance-linked follower rover.
+
+- ``apf``: artificial potential field planner (eq. 1).
+- ``impedance``: leader-follower mass-spring-damper link (eq. 2).
+- ``follower``: temporary links from a rover to obstacles (eq. 3).
+- ``tracking``: the rover's point tracker (speed and yaw rate).
+- ``expert``: the ``Policy`` objects and ``make_expert_team``.
+"""
+
+from agents.expert.apf import APFParams
+from agents.expert.expert import (
+    ExpertDronePolicy,
+    ExpertRoverPolicy,
+    FormationParams,
+    make_expert_team,
+)
+from agents.expert.follower import ObstacleLinkParams
+from agents.expert.impedance import ImpedanceParams
+from agents.expert.tracking import RoverTrackerParams
+
+__all__ = [
+    "APFParams",
+    "ExpertDronePolicy",
+    "ExpertRoverPolicy",
+    "FormationParams",
+    "ImpedanceParams",
+    "ObstacleLinkParams",
+    "RoverTrackerParams",
+    "make_expert_team",
+]

@@ -1,0 +1,289 @@
+"""Rover command check against moving obstacles (not in the paper; on by default).
+
+The paper's links react to where obstacles are now; a moving obstacle can still run into a
+rover that is deflecting round it. Here the rover's nominal command (forward speed, yaw rate)
+is rolled out as an arc over a short horizon against every obstacle moving at its observed
+constant velocity. If the rollout comes closer than the clearance (and closer than the rover is
+now, so a rover already too close may still back off), a small fixed set of alternative arcs is
+scored instead: conflict-free ones by how far they end from where the nominal command would
+have taken the rover, otherwise by their worst clearance. Static obstacles are checked over a
+shorter horizon, so an evasion does not run into them. The arcs are tabulated once in the body
+frame, so a check costs a few microseconds per relevant obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from agents.expert.follower import Obstacle
+
+
+@dataclass(frozen=True)
+class AvoidParams:
+    """Moving-obstacle command check of the rover."""
+
+    enabled: bool = True
+    """Off = the paper's controller only (links at current obstacle positions)."""
+    horizon_s: float = 2.0
+    """Look-ahead (s) against moving obstacles."""
+    samples: int = 6
+    """Rollout instants over the horizon."""
+    static_horizon_s: float = 0.7
+    """Look-ahead (s) against static obstacles (only guards the evasive commands)."""
+    clearance: float = 0.30
+    """Required centre-to-surface distance from a moving obstacle (m)."""
+    static_clearance: float = 0.24
+    """... and from a static one (m)."""
+    moving_speed: float = 0.05
+    """Obstacles faster than this (m/s) count as moving."""
+    speeds: tuple[float, ...] = (0.6, 0.3, 0.0, -0.3, -0.6)
+    """Forward speeds (m/s) of the alternative arcs."""
+    yaw_rates: tuple[float, ...] = (-1.5, 0.0, 1.5)
+    """Yaw rates (rad/s) of the alternative arcs."""
+    ref_s: float = 1.0
+    """Alternatives are scored by their distance to the aim point after this time (s)."""
+    keep_bonus: float = 0.05
+    """Score bonus (m) of the alternative chosen last step (against chatter)."""
+    boundary_margin: float = 0.25
+    """Arcs must stay this far inside the arena (m), when the arena is known."""
+    yaw_lag_check: bool = True
+    """Also check static obstacles against the same speed without turning (the rover's yaw
+    lags its command, so its real path lies between the two)."""
+
+    def __post_init__(self) -> None:
+        if self.horizon_s <= 0 or self.samples < 1 or self.static_horizon_s < 0:
+            raise ValueError("AvoidParams: horizon_s > 0, samples >= 1, static_horizon_s >= 0")
+
+
+def arc_table(v: float, w: float, times: Sequence[float]) -> tuple[tuple[float, float], ...]:
+    """Body-frame displacement (m) after each time of driving at speed ``v`` and yaw rate ``w``."""
+    out = []
+    for t in times:
+        if abs(w) < 1e-6:
+            out.append((v * t, 0.0))
+        else:
+            out.append((v / w * math.sin(w * t), v / w * (1.0 - math.cos(w * t))))
+    return tuple(out)
+
+
+class MovingObstacleCheck:
+    """Replaces a rover command that would run into a moving obstacle by a safe one."""
+
+    def __init__(self, p: AvoidParams):
+        self.p = p
+        self._times = [p.horizon_s * (k + 1) / p.samples for k in range(p.samples)]
+        self._n_static = sum(1 for t in self._times if t <= p.static_horizon_s + 1e-9)
+        self._cands = [
+            (v, w, arc_table(v, w, self._times), arc_table(v, 0.0, self._times))
+            for v in p.speeds
+            for w in p.yaw_rates
+        ]
+        self._vmax = max(abs(v) for v in p.speeds)
+        self._k_ref = min(range(p.samples), key=lambda k: abs(self._times[k] - p.ref_s))
+        self.bounds: tuple[float, float, float, float] | None = None
+        """Arena ``(x_min, x_max, y_min, y_max)``; arcs leaving it count as conflicts."""
+        self.reset()
+
+    def reset(self) -> None:
+        self.active = False
+        self._last = (0.0, 0.0)
+
+    def _relevant(
+        self, obstacles: Sequence[Obstacle], px: float, py: float
+    ) -> tuple[list[Obstacle], int]:
+        """Obstacles that some candidate arc could come near within its horizon, and how many
+        of them move."""
+        p, vmax = self.p, self._vmax
+        out, n_moving = [], 0
+        for ob in obstacles:
+            sp = abs(ob.vx) + abs(ob.vy)
+            moving = sp > p.moving_speed
+            if moving:
+                reach = (vmax + sp) * p.horizon_s + ob.radius + p.clearance
+            else:
+                reach = vmax * p.static_horizon_s + ob.radius + p.static_clearance
+            dx, dy = ob.cx - px, ob.cy - py
+            if dx * dx + dy * dy < reach * reach:
+                out.append(ob)
+                n_moving += moving
+        return out, n_moving
+
+    def margin(
+        self,
+        arc,
+        obstacles: Sequence[Obstacle],
+        px: float,
+        py: float,
+        c: float,
+        s: float,
+        stop: bool = True,
+        straight=None,
+    ) -> float:
+        """Worst clearance excess (m) of an arc, counting only instants closer than required and
+        closer than now (so a rover already too close may back off); with ``stop`` the first
+        conflict returns at once. Static obstacles are also checked against ``straight`` (the
+        same speed without turning): the rover's yaw lags its command, so near an obstacle its
+        real path lies between the two."""
+        p = self.p
+        worst = math.inf
+        if self.bounds is not None:
+            worst = self._boundary_margin(arc, px, py, c, s)
+            if stop and worst < 0.0:
+                return worst
+        for ob in obstacles:
+            if abs(ob.vx) + abs(ob.vy) > p.moving_speed:
+                m = self._path_margin(arc, ob, len(self._times), p.clearance, px, py, c, s)
+            else:
+                m = self._path_margin(arc, ob, self._n_static, p.static_clearance, px, py, c, s)
+                if straight is not None and m >= 0.0 and p.yaw_lag_check:
+                    m = min(
+                        m,
+                        self._path_margin(
+                            straight, ob, self._n_static, p.static_clearance, px, py, c, s
+                        ),
+                    )
+            if m < worst:
+                worst = m
+                if stop and worst < 0.0:
+                    break
+        return worst
+
+    def _path_margin(
+        self, arc, ob: Obstacle, n: int, clearance: float, px: float, py: float, c: float, s: float
+    ) -> float:
+        """Closest approach (m, beyond ``clearance``) of the first ``n`` samples of an arc to
+        one obstacle, over the straight pieces between samples, closing in only."""
+        hypot, times = math.hypot, self._times
+        need = ob.radius + clearance
+        rx, ry = px - ob.cx, py - ob.cy  # rover relative to the obstacle, now
+        ax, ay = rx, ry
+        d0 = hypot(ax, ay)
+        ovx, ovy = ob.vx, ob.vy
+        worst = math.inf
+        for k in range(n):
+            bx, by = arc[k]
+            t = times[k]
+            dx = rx + c * bx - s * by - ovx * t
+            dy = ry + s * bx + c * by - ovy * t
+            ex, ey = dx - ax, dy - ay
+            ee = ex * ex + ey * ey
+            f = -(ax * ex + ay * ey) / ee if ee > 1e-12 else 0.0
+            if f <= 0.0:
+                dist = hypot(ax, ay)
+            elif f >= 1.0:
+                dist = hypot(dx, dy)
+            else:
+                dist = hypot(ax + f * ex, ay + f * ey)
+            ax, ay = dx, dy
+            m = dist - need
+            if m < worst and (m >= 0.0 or dist < d0 - 0.01):
+                worst = m
+        return worst
+
+    def _boundary_margin(self, arc, px: float, py: float, c: float, s: float) -> float:
+        x0, x1, y0, y1 = self.bounds
+        m = self.p.boundary_margin
+        worst = math.inf
+        for k in range(self._n_static):
+            bx, by = arc[k]
+            x, y = px + c * bx - s * by, py + s * bx + c * by
+            worst = min(worst, x - x0 - m, x1 - m - x, y - y0 - m, y1 - m - y)
+        return worst
+
+    def choose(
+        self,
+        obstacles: Sequence[Obstacle],
+        px: float,
+        py: float,
+        c: float,
+        s: float,
+        v: float,
+        w: float,
+        aim: tuple[float, float],
+    ) -> tuple[float, float]:
+        """Command ``(speed, yaw rate)`` to use instead of the nominal ``(v, w)``; ``aim`` is
+        the world point the rover is heading for (alternatives are scored by how close to it
+        they end after ``ref_s``)."""
+        p = self.p
+        self.active = False
+        if not p.enabled:
+            return v, w
+        near, n_moving = self._relevant(obstacles, px, py)
+        arc, straight = arc_table(v, w, self._times), arc_table(v, 0.0, self._times)
+        if not n_moving or self.margin(arc, near, px, py, c, s, straight=straight) >= 0.0:
+            return v, w
+        self.active = True
+        ex, ey = aim[0] - px, aim[1] - py
+        k_ref, last = self._k_ref, self._last
+        ranked = []
+        for cand in self._cands:
+            bx, by = cand[2][k_ref]
+            cost = math.hypot(c * bx - s * by - ex, s * bx + c * by - ey)
+            if (cand[0], cand[1]) == last:
+                cost -= p.keep_bonus
+            ranked.append((cost, cand))
+        ranked.sort(key=_first)
+        for _, (cv, cw, arc, straight) in ranked:
+            if self.margin(arc, near, px, py, c, s, straight=straight) >= 0.0:
+                self._last = (cv, cw)
+                return self._last
+        _, (cv, cw, _, _) = max(
+            ranked,
+            key=lambda r: self.margin(r[1][2], near, px, py, c, s, False, r[1][3]),
+        )
+        self._last = (cv, cw)
+        return self._last
+
+
+def _first(item: tuple) -> float:
+    return item[0]
+
+
+@dataclass(frozen=True)
+class BrakeParams:
+    """Last-resort speed limit of the rover toward nearby obstacles (not in the paper)."""
+
+    enabled: bool = True
+    """Off = no braking layer."""
+    stop_distance: float = 0.25
+    """Centre-to-surface distance (m) at which the rover may no longer close in: beyond its
+    0.22 m corner radius, so it can still turn in place there."""
+    gain: float = 1.5
+    """Allowed closing speed per metre of distance beyond ``stop_distance`` (1/s)."""
+    moving_speed: float = 0.05
+    """Obstacles faster than this (m/s) are left to the moving-obstacle check."""
+    corridor: float = 0.25
+    """Only obstacles whose surface comes within this lateral distance (m) of the rover's line
+    of travel are braked for (half the rover's width plus margin)."""
+
+
+def brake(
+    obstacles: Sequence[Obstacle],
+    px: float,
+    py: float,
+    c: float,
+    s: float,
+    v: float,
+    p: BrakeParams,
+) -> float:
+    """Forward speed ``v`` (m/s) limited so that the rover closes in on no static obstacle faster
+    than ``gain * (distance - stop_distance)``; ``(c, s)`` is the heading."""
+    if not p.enabled or v == 0.0:
+        return v
+    for ob in obstacles:
+        if abs(ob.vx) + abs(ob.vy) > p.moving_speed:
+            continue
+        dx, dy = ob.cx - px, ob.cy - py
+        d = math.hypot(dx, dy)
+        if d < 1e-9:
+            continue
+        sign = 1.0 if v > 0.0 else -1.0
+        toward = (c * dx + s * dy) / d * sign
+        if toward <= 0.0 or abs(c * dy - s * dx) > ob.radius + p.corridor:
+            continue
+        allowed = p.gain * max(d - ob.radius - p.stop_distance, 0.0)
+        if abs(v) * toward > allowed:
+            v = math.copysign(allowed / toward, v)
+    return v
