@@ -4,10 +4,12 @@
 - ``impedance``: leader-follower mass-spring-damper link (eq. 2).
 - ``follower``: temporary links from a rover to obstacles (eq. 3).
 - ``tracking``: the rover's point tracker (speed and yaw rate).
+- ``avoidance``: the rover's moving-obstacle check and braking layer (not in the paper).
 - ``expert``: the ``Policy`` objects and ``make_expert_team``.
 """
 
 from agents.expert.apf import APFParams
+from agents.expert.avoidance import AvoidParams, BrakeParams
 from agents.expert.expert import (
     ExpertDronePolicy,
     ExpertRoverPolicy,
@@ -20,6 +22,8 @@ from agents.expert.tracking import RoverTrackerParams
 
 __all__ = [
     "APFParams",
+    "AvoidParams",
+    "BrakeParams",
     "ExpertDronePolicy",
     "ExpertRoverPolicy",
     "FormationParams",

@@ -1,14 +1,17 @@
-"""Rover command check against moving obstacles (not in the paper; on by default).
+"""Safety layers of the rover (not in the paper; on by default, ``enabled=False`` to drop).
 
-The paper's links react to where obstacles are now; a moving obstacle can still run into a
-rover that is deflecting round it. Here the rover's nominal command (forward speed, yaw rate)
-is rolled out as an arc over a short horizon against every obstacle moving at its observed
-constant velocity. If the rollout comes closer than the clearance (and closer than the rover is
-now, so a rover already too close may still back off), a small fixed set of alternative arcs is
-scored instead: conflict-free ones by how far they end from where the nominal command would
-have taken the rover, otherwise by their worst clearance. Static obstacles are checked over a
-shorter horizon, so an evasion does not run into them. The arcs are tabulated once in the body
-frame, so a check costs a few microseconds per relevant obstacle.
+``MovingObstacleCheck``: the paper's links react to where obstacles are now, so a moving
+obstacle can still run into a rover that is deflecting round it. When a moving obstacle is near,
+the rover's nominal command (forward speed, yaw rate) is rolled out as an arc over a short
+horizon against every obstacle moving at its observed constant velocity. If the rollout comes
+closer than the clearance (and closer than the rover is now, so a rover already too close may
+still back off), a fixed set of alternative arcs is tried in order of how close to the aim point
+they end, and the first conflict-free one is taken (else the least bad). Static obstacles are
+checked over a shorter horizon, so an evasion does not run into them. Arcs are tabulated once
+in the body frame.
+
+``brake``: limits the forward speed toward a static obstacle in the rover's way, so it cannot
+drive its corners into it while turning toward a deflected aim point.
 """
 
 from __future__ import annotations
@@ -30,12 +33,14 @@ class AvoidParams:
     """Look-ahead (s) against moving obstacles."""
     samples: int = 6
     """Rollout instants over the horizon."""
-    static_horizon_s: float = 0.7
-    """Look-ahead (s) against static obstacles (only guards the evasive commands)."""
+    static_horizon_s: float = 1.0
+    """Look-ahead (s) against static obstacles (guards the evasive commands)."""
     clearance: float = 0.30
     """Required centre-to-surface distance from a moving obstacle (m)."""
-    static_clearance: float = 0.24
-    """... and from a static one (m)."""
+    static_clearance: float = 0.27
+    """... and from a static one (m): the rover's corner is 0.22 m from its centre, and
+    evasions must not push it into the static field (over 150 dynamic runs, 0.24 gave 6 more
+    static collisions; 0.30 made the rover stall in narrow gaps, 53 time-outs)."""
     moving_speed: float = 0.05
     """Obstacles faster than this (m/s) count as moving."""
     speeds: tuple[float, ...] = (0.6, 0.3, 0.0, -0.3, -0.6)
@@ -48,9 +53,6 @@ class AvoidParams:
     """Score bonus (m) of the alternative chosen last step (against chatter)."""
     boundary_margin: float = 0.25
     """Arcs must stay this far inside the arena (m), when the arena is known."""
-    yaw_lag_check: bool = True
-    """Also check static obstacles against the same speed without turning (the rover's yaw
-    lags its command, so its real path lies between the two)."""
 
     def __post_init__(self) -> None:
         if self.horizon_s <= 0 or self.samples < 1 or self.static_horizon_s < 0:
@@ -75,11 +77,7 @@ class MovingObstacleCheck:
         self.p = p
         self._times = [p.horizon_s * (k + 1) / p.samples for k in range(p.samples)]
         self._n_static = sum(1 for t in self._times if t <= p.static_horizon_s + 1e-9)
-        self._cands = [
-            (v, w, arc_table(v, w, self._times), arc_table(v, 0.0, self._times))
-            for v in p.speeds
-            for w in p.yaw_rates
-        ]
+        self._cands = [(v, w, arc_table(v, w, self._times)) for v in p.speeds for w in p.yaw_rates]
         self._vmax = max(abs(v) for v in p.speeds)
         self._k_ref = min(range(p.samples), key=lambda k: abs(self._times[k] - p.ref_s))
         self.bounds: tuple[float, float, float, float] | None = None
@@ -119,31 +117,24 @@ class MovingObstacleCheck:
         c: float,
         s: float,
         stop: bool = True,
-        straight=None,
+        moving_only: bool = False,
     ) -> float:
         """Worst clearance excess (m) of an arc, counting only instants closer than required and
         closer than now (so a rover already too close may back off); with ``stop`` the first
-        conflict returns at once. Static obstacles are also checked against ``straight`` (the
-        same speed without turning): the rover's yaw lags its command, so near an obstacle its
-        real path lies between the two."""
+        conflict returns at once; ``moving_only`` skips static obstacles and the boundary."""
         p = self.p
         worst = math.inf
-        if self.bounds is not None:
+        if self.bounds is not None and not moving_only:
             worst = self._boundary_margin(arc, px, py, c, s)
             if stop and worst < 0.0:
                 return worst
         for ob in obstacles:
             if abs(ob.vx) + abs(ob.vy) > p.moving_speed:
                 m = self._path_margin(arc, ob, len(self._times), p.clearance, px, py, c, s)
+            elif moving_only:
+                continue
             else:
                 m = self._path_margin(arc, ob, self._n_static, p.static_clearance, px, py, c, s)
-                if straight is not None and m >= 0.0 and p.yaw_lag_check:
-                    m = min(
-                        m,
-                        self._path_margin(
-                            straight, ob, self._n_static, p.static_clearance, px, py, c, s
-                        ),
-                    )
             if m < worst:
                 worst = m
                 if stop and worst < 0.0:
@@ -211,8 +202,10 @@ class MovingObstacleCheck:
         if not p.enabled:
             return v, w
         near, n_moving = self._relevant(obstacles, px, py)
-        arc, straight = arc_table(v, w, self._times), arc_table(v, 0.0, self._times)
-        if not n_moving or self.margin(arc, near, px, py, c, s, straight=straight) >= 0.0:
+        if not n_moving:
+            return v, w
+        nominal = arc_table(v, w, self._times)
+        if self.margin(nominal, near, px, py, c, s, moving_only=True) >= 0.0:
             return v, w
         self.active = True
         ex, ey = aim[0] - px, aim[1] - py
@@ -225,14 +218,11 @@ class MovingObstacleCheck:
                 cost -= p.keep_bonus
             ranked.append((cost, cand))
         ranked.sort(key=_first)
-        for _, (cv, cw, arc, straight) in ranked:
-            if self.margin(arc, near, px, py, c, s, straight=straight) >= 0.0:
+        for _, (cv, cw, arc) in ranked:
+            if self.margin(arc, near, px, py, c, s) >= 0.0:
                 self._last = (cv, cw)
                 return self._last
-        _, (cv, cw, _, _) = max(
-            ranked,
-            key=lambda r: self.margin(r[1][2], near, px, py, c, s, False, r[1][3]),
-        )
+        _, (cv, cw, _) = max(ranked, key=lambda r: self.margin(r[1][2], near, px, py, c, s, False))
         self._last = (cv, cw)
         return self._last
 
@@ -257,6 +247,11 @@ class BrakeParams:
     corridor: float = 0.25
     """Only obstacles whose surface comes within this lateral distance (m) of the rover's line
     of travel are braked for (half the rover's width plus margin)."""
+    turn_clearance: float = 0.24
+    """Closer than this (m, centre to surface) to a static obstacle the rover does not turn
+    (its corners, 0.22 m out, would swing into it): it first backs off or drives clear."""
+    clear_speed: float = 0.1
+    """Speed (m/s) at which it drives clear before turning again."""
 
 
 def brake(
@@ -287,3 +282,34 @@ def brake(
         if abs(v) * toward > allowed:
             v = math.copysign(allowed / toward, v)
     return v
+
+
+def turn_guard(
+    obstacles: Sequence[Obstacle],
+    px: float,
+    py: float,
+    c: float,
+    s: float,
+    v: float,
+    w: float,
+    p: BrakeParams,
+) -> tuple[float, float]:
+    """Command ``(v, w)`` without turning while a static obstacle is within ``turn_clearance``:
+    the rover backs away from one ahead, drives on from one behind, and keeps going straight
+    past one beside it."""
+    if not p.enabled or w == 0.0:
+        return v, w
+    for ob in obstacles:
+        if abs(ob.vx) + abs(ob.vy) > p.moving_speed:
+            continue
+        dx, dy = ob.cx - px, ob.cy - py
+        d = math.hypot(dx, dy)
+        if d - ob.radius >= p.turn_clearance or d < 1e-9:
+            continue
+        toward = (c * dx + s * dy) / d
+        if toward > 0.3:
+            return min(v, -p.clear_speed), 0.0
+        if toward < -0.3:
+            return max(v, p.clear_speed), 0.0
+        return (v if v != 0.0 else p.clear_speed), 0.0
+    return v, w

@@ -2,7 +2,9 @@
 
 - ``ExpertDronePolicy``: APF planner (eq. 1) -> world-frame velocity setpoint + altitude hold.
 - ``ExpertRoverPolicy``: impedance link to its leader (eq. 2), temporary obstacle links (eq. 3)
-  and a pure-pursuit tracker -> (forward speed, yaw rate).
+  and a pure-pursuit tracker -> (forward speed, yaw rate), then the safety layers of
+  ``avoidance`` (moving-obstacle check, brake, no turning against a static obstacle; not in
+  the paper; without them the rover collides in this physics, see ``AvoidParams``).
 - ``make_expert_team(env)``: one policy per agent, built from ``env.config`` and
   ``env.obs_layout(agent)`` only (never the scenario).
 
@@ -27,7 +29,13 @@ from agents.expert.apf import (
     mate_repulsion,
     obstacle_repulsion,
 )
-from agents.expert.avoidance import AvoidParams, BrakeParams, MovingObstacleCheck, brake
+from agents.expert.avoidance import (
+    AvoidParams,
+    BrakeParams,
+    MovingObstacleCheck,
+    brake,
+    turn_guard,
+)
 from agents.expert.follower import Obstacle, ObstacleLinkParams, ObstacleLinks
 from agents.expert.impedance import ImpedanceLink, ImpedanceParams
 from agents.expert.tracking import RoverTrackerParams, track_point
@@ -51,6 +59,8 @@ class FormationParams:
     """Within this distance (m) of its own goal the rover drives to the goal itself."""
     mate_radius: float = 0.25
     """Other rovers count as obstacles of this radius (m) in the moving-obstacle check."""
+    mate_range: float = 1.0
+    """... when their centre is closer than this (m); farther ones react in time themselves."""
 
     def offset_for(self, k: int) -> tuple[float, float]:
         """Offset (m) of the ``k``-th follower (0-based) of one leader."""
@@ -146,7 +156,11 @@ class ExpertDronePolicy(_BasePolicy):
 
 
 class ExpertRoverPolicy(_BasePolicy):
-    """Follower rover: impedance link to the leader, obstacle links, pure-pursuit tracker."""
+    """Follower rover. Per step: read the obstacles and update the obstacle links; aim at the
+    impedance setpoint (leader + ``offset_gain`` * link displacement + formation offset, led by
+    the leader's velocity; the rover's goal when close); steer the aim round linked obstacles;
+    track it; then brake for static obstacles ahead, check the command against moving ones and
+    never turn with a corner against a static one."""
 
     def __init__(
         self,
@@ -205,6 +219,7 @@ class ExpertRoverPolicy(_BasePolicy):
         others = self._with_mates(vals, px, py) if self._t_valid(vals) else obs.seen
         v = brake(others, px, py, c, s, v, self.brake)
         v, w = self._check.choose(others, px, py, c, s, v, w, (ax, ay))
+        v, w = turn_guard(obs.seen, px, py, c, s, v, w, self.brake)
         return _clip1(v / self._vmax), _clip1(w / self._wmax)
 
     def _aim(self, vals: list[float], px: float, py: float) -> tuple[float, float]:
@@ -237,11 +252,12 @@ class ExpertRoverPolicy(_BasePolicy):
         """Observed obstacles plus the other rovers (as obstacles of ``mate_radius``)."""
         out = self._mates
         out[:] = self._obstacles.seen
-        b0, r = self._i["teammates"], self.formation.mate_radius
+        b0, r, reach = self._i["teammates"], self.formation.mate_radius, self.formation.mate_range
         for k in range(self._t):
             b = b0 + ROVER_MATE_STRIDE * k
-            if vals[b + 4] >= 0.5:
-                out.append(Obstacle(px + vals[b], py + vals[b + 1], r, vals[b + 2], vals[b + 3]))
+            dx, dy = vals[b], vals[b + 1]
+            if vals[b + 4] >= 0.5 and dx * dx + dy * dy < reach * reach:
+                out.append(Obstacle(px + dx, py + dy, r, vals[b + 2], vals[b + 3]))
         return out
 
 

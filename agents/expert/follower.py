@@ -3,10 +3,12 @@
 When the rover enters the deflection region (radius ``r_imp``) of an obstacle it must avoid (low
 or tall), it links to that obstacle and disconnects from the leader: the leader link's state is
 frozen, and the rover is deflected ``dx = k_impF * r_imp`` away from the obstacle's surface,
-``k_impF`` scaled by the rover's average speed. Here the deflection is a circle of that radius
-around the obstacle: if the way to the rover's aim point crosses it, the rover heads along the
-tangent on the link's side (chosen once, when the link forms). The link is released only beyond
-the larger release radius, so it cannot chatter at the boundary.
+``k_impF`` scaled by the rover's average speed. Here the deflection is a keep-out circle of that
+width around the obstacle's surface: an aim point inside it is moved onto it, and if the way to
+the aim crosses a linked circle the rover heads along that circle's tangent on the link's side
+(chosen once, when the link forms: the side the aim lies on, behind a moving obstacle, inside the
+arena), or along the aim direction turned by the least multiple of 30 degrees that is clear. The
+link is released only beyond the larger release radius, so it cannot chatter at the boundary.
 
 Obstacles in the observation carry no identity, so a link is matched to the entry whose centre
 lies nearest to where the linked obstacle was last seen.

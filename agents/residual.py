@@ -1,0 +1,81 @@
+"""``ResidualPolicy``: a base policy (the expert) plus a learned, scaled correction.
+
+``action = clip(base(obs) + scale * residual(obs'), -1, 1)`` with ``obs' = concat(obs,
+base(obs))`` when the residual was trained with the base action in its observation. The base
+is called on every observation (it keeps its own state); the residual decides every ``repeat``
+calls and its correction is held in between, exactly as ``ActionRepeat`` above
+``ResidualActionWrapper`` did in training.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from agents.base import Policy
+from hetswarm_marl.wrappers.residual import compose
+
+
+class HeldPolicy:
+    """Shared bookkeeping: a decision every ``repeat`` calls, held in between."""
+
+    def __init__(self, repeat: int = 1):
+        if int(repeat) != repeat or repeat < 1:
+            raise ValueError(f"repeat must be an integer >= 1, got {repeat}")
+        self.repeat = int(repeat)
+        self._calls = 0
+        self._held: np.ndarray | None = None
+
+    def _due(self) -> bool:
+        return self._held is None or self._calls % self.repeat == 0
+
+    def _tick(self) -> None:
+        self._calls += 1
+
+    def _forget(self) -> None:
+        self._calls = 0
+        self._held = None
+
+
+def single_observation(observation: np.ndarray) -> np.ndarray:
+    """The observation as a float32 vector; stateful policies act on one agent at a time."""
+    obs = np.asarray(observation, dtype=np.float32)
+    if obs.ndim != 1:
+        raise ValueError(f"expected one observation of shape (n,), got shape {obs.shape}")
+    return obs
+
+
+class ResidualPolicy(HeldPolicy):
+    """``base`` corrected by ``residual`` (see the module docstring)."""
+
+    def __init__(self, base: Policy, residual: Policy, scale: float,
+                 include_base_action: bool = False, repeat: int = 1):
+        super().__init__(repeat)
+        if not scale > 0:
+            raise ValueError(f"residual scale must be > 0, got {scale}")
+        self.base = base
+        self.residual = residual
+        self.scale = float(scale)
+        self.include_base_action = include_base_action
+
+    def predict(self, observation: np.ndarray, state: Any = None,
+                episode_start: np.ndarray | None = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        if episode_start is not None and bool(np.any(episode_start)):
+            self.reset()
+        obs = single_observation(observation)
+        base_action = np.asarray(self.base.predict(obs, deterministic=deterministic)[0],
+                                 dtype=np.float32)
+        if self._due():
+            r_obs = np.concatenate([obs, base_action]) if self.include_base_action else obs
+            self._held = np.asarray(
+                self.residual.predict(r_obs, deterministic=deterministic)[0], dtype=np.float32
+            )
+        self._tick()
+        return compose(base_action, self._held, self.scale), state
+
+    def reset(self) -> None:
+        self._forget()
+        self.base.reset()
+        self.residual.reset()

@@ -1,0 +1,34 @@
+"""Action repeat (frame skip) for single-agent views.
+
+``ActionRepeat(env, repeat=k)`` holds each learner action for ``k`` env steps, sums the rewards
+and stops early at the end of an episode. Placed above ``ResidualActionWrapper`` the *delta* is
+held while the base policy still reacts every step (env -> single agent -> residual -> repeat ->
+Monitor -> VecNormalize). Policies loaded for deployment hold their decision the same way.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+
+class ActionRepeat(gym.Wrapper):
+    """Repeat every action ``repeat`` times; reward is the sum, info the last step's."""
+
+    def __init__(self, env: gym.Env, repeat: int):
+        super().__init__(env)
+        if int(repeat) != repeat or repeat < 1:
+            raise ValueError(f"action repeat must be an integer >= 1, got {repeat}")
+        self.repeat = int(repeat)
+
+    def step(self, action: np.ndarray):
+        total, steps = 0.0, 0
+        while True:
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            total += float(reward)
+            steps += 1
+            if terminated or truncated or steps == self.repeat:
+                break
+        info = dict(info)
+        info["env_steps"] = steps
+        return obs, total, terminated, truncated, info

@@ -1,0 +1,39 @@
+algo: ppo
+mode: replace
+learner: drone_0
+suite: failure
+steps: 600000
+seed: 0
+out: runs/rep-drone
+checkpoint_every: 20000
+torch_threads: 1
+progress_bar: false
+max_minutes: 55.0
+hyper:
+  n_steps: 1024
+  batch_size: 128
+  n_epochs: 10
+  gamma: 0.98
+  policy_kwargs:
+    log_std_init: 0.0
+env:
+  action_repeat: 8
+  reward: team
+  time_limit_s: null
+residual:
+  scale: 0.5
+  include_base_action: true
+normalize:
+  obs: true
+  reward: true
+  clip_obs: 10.0
+eval:
+  every: 20000
+  episodes: 25
+  seed: 1000
+  time_limit_s: null
+expert_digest: 893e3c0b57c2
+versions:
+  python: 3.11.7
+  torch: 2.13.0+cpu
+  stable_baselines3: 2.9.2

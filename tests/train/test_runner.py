@@ -1,0 +1,97 @@
+"""Tiny-budget training runs: save, load, predict; determinism; resume; refusal to overwrite."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+import hetswarm_marl
+from agents.sb3 import algo_class, latest_checkpoint, load_policy
+from train.cli import main
+from train.config import TrainConfig, load_yaml, merge
+from train.rundir import RunDirError
+from train.runner import train
+
+SAC_TINY = {"learning_starts": 16, "buffer_size": 1000, "batch_size": 16}
+
+
+def tiny(out, **over) -> TrainConfig:
+    raw = merge(load_yaml("train/configs/smoke.yaml"), {"out": str(out), **over})
+    return TrainConfig.from_dict(raw)
+
+
+def _params(path):
+    model = algo_class("ppo").load(str(path), device="cpu")
+    return {k: v.clone() for k, v in model.policy.state_dict().items()}
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("mode,learner", [("replace", "rover_0"), ("residual", "drone_0")])
+def test_smoke_run_saves_loads_and_predicts(tmp_path, algo, mode, learner):
+    hyper = SAC_TINY if algo == "sac" else {}
+    cfg = tiny(tmp_path / "run", algo=algo, mode=mode, learner=learner)
+    cfg = TrainConfig.from_dict(merge(cfg.to_dict(), {"hyper": hyper} if hyper else {}))
+    out = train(cfg)
+    for name in ("config.yaml", "model.zip", "vecnormalize.pkl", "eval.csv", "best/model.zip"):
+        assert (out / name).is_file(), name
+    assert any((out / "logs").glob("events.out.tfevents*"))
+    env = hetswarm_marl.parallel_env(scenario="dynamic")
+    policy = load_policy(out, env, learner)
+    obs, _ = env.reset(seed=0)
+    action, _ = policy.predict(obs[learner])
+    assert env.action_space(learner).contains(action)
+    env.close()
+
+
+def test_same_seed_gives_the_same_parameters(tmp_path):
+    a = train(tiny(tmp_path / "a", seed=3))
+    b = train(tiny(tmp_path / "b", seed=3))
+    pa, pb = _params(a / "model.zip"), _params(b / "model.zip")
+    assert all(torch.equal(pa[k], pb[k]) for k in pa)
+    c = train(tiny(tmp_path / "c", seed=4))
+    pc = _params(c / "model.zip")
+    assert not all(torch.equal(pa[k], pc[k]) for k in pa)
+
+
+def test_resume_continues_the_step_count(tmp_path):
+    out = train(tiny(tmp_path / "r", steps=64))
+    assert latest_checkpoint(out).name == "ckpt_64_steps.zip"
+    with pytest.raises(RunDirError, match="--resume"):
+        train(tiny(tmp_path / "r", steps=128))
+    train(tiny(tmp_path / "r", steps=128), resume=True)
+    model = algo_class("ppo").load(str(out / "model.zip"), device="cpu")
+    assert model.num_timesteps == 128
+    assert latest_checkpoint(out).name == "ckpt_128_steps.zip"
+
+
+def test_resume_with_other_settings_is_refused(tmp_path):
+    train(tiny(tmp_path / "r"))
+    with pytest.raises(RunDirError, match=r"differs .*'residual.scale'"):
+        train(tiny(tmp_path / "r", residual={"scale": 0.9}), resume=True)
+
+
+def test_cli_refuses_to_overwrite_and_resumes(tmp_path, capsys):
+    out = tmp_path / "cli"
+    args = ["--config", "train/configs/smoke.yaml", "--out", str(out)]
+    assert main(args) == 0
+    stamp = (out / "model.zip").stat().st_mtime_ns
+    assert main(args) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert (out / "model.zip").stat().st_mtime_ns == stamp
+    assert main(["--out", str(out), "--resume", "--steps", "96"]) == 0
+    assert np.isclose(algo_class("ppo").load(str(out / "model.zip")).num_timesteps, 96)
+
+
+def test_wall_clock_budget_stops_early_and_the_run_still_finishes(tmp_path):
+    out = train(tiny(tmp_path / "w", steps=100_000, max_minutes=1e-6))
+    model = algo_class("ppo").load(str(out / "model.zip"), device="cpu")
+    assert 0 < model.num_timesteps < 100_000
+    assert (out / "eval.csv").is_file() and latest_checkpoint(out) is not None
+
+
+def test_a_run_stopped_abruptly_is_finished_on_resume(tmp_path):
+    out = train(tiny(tmp_path / "k", steps=64))
+    (out / "model.zip").unlink()  # as if killed after its last checkpoint
+    train(tiny(tmp_path / "k", steps=64), resume=True)
+    assert algo_class("ppo").load(str(out / "model.zip")).num_timesteps == 64

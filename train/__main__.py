@@ -1,0 +1,5 @@
+"""Entry point of ``python -m train`` (see ``train.cli``)."""
+
+from train.cli import main
+
+raise SystemExit(main())

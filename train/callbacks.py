@@ -1,0 +1,120 @@
+"""Callbacks: evaluation on held-out validation seeds (learning curve, best model)."""
+
+from __future__ import annotations
+
+import csv
+import logging
+import time
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.callbacks import BaseCallback
+
+from agents.expert import make_expert_team
+from agents.residual import ResidualPolicy
+from agents.sb3 import MODEL_NAME, STATS_NAME, SB3Policy
+from train.config import TrainConfig
+from train.envs import make_parallel_env, validation_suite
+from train.evaluate import evaluate, summarize
+
+log = logging.getLogger(__name__)
+
+CURVE_FIELDS = ("timesteps", "env_steps", "success_rate", "ci_low", "ci_high", "mean_return",
+                "mean_steps", "n", "wall_s")
+
+
+def learned_policy(cfg: TrainConfig, model: Any, stats: Any, expert: Any) -> Any:
+    """The deployed policy of a model being trained (same composition as ``load_policy``)."""
+    repeat = cfg.env.action_repeat
+    if cfg.mode == "replace":
+        return SB3Policy(model, stats, repeat)
+    return ResidualPolicy(expert, SB3Policy(model, stats), cfg.residual.scale,
+                          cfg.residual.include_base_action, repeat)
+
+
+class WallClockLimit(BaseCallback):
+    """Stop learning after ``minutes`` of wall time (the run then finishes normally)."""
+
+    def __init__(self, minutes: float):
+        super().__init__()
+        self.deadline = time.monotonic() + 60.0 * minutes
+
+    def _on_step(self) -> bool:
+        if time.monotonic() < self.deadline:
+            return True
+        log.info("wall-clock budget reached at %d steps; finishing the run", self.num_timesteps)
+        return False
+
+
+def previous_best(path: Path) -> tuple[float, float] | None:
+    """Best (success rate, mean return) already in a run's learning curve (resumed runs)."""
+    if not path.is_file():
+        return None
+    with path.open() as f:
+        keys = [(float(r["success_rate"]), float(r["mean_return"])) for r in csv.DictReader(f)]
+    return max(keys) if keys else None
+
+
+class HeldOutEval(BaseCallback):
+    """Every ``cfg.eval.every`` decisions: success on the validation suite, best model saved."""
+
+    def __init__(self, cfg: TrainConfig, out: Path):
+        super().__init__()
+        self.cfg = cfg
+        self.out = out
+        self.specs = validation_suite(cfg)
+        self.env = make_parallel_env()
+        self.team = make_expert_team(self.env)
+        self.best = previous_best(out / "eval.csv")
+        self.t0 = time.time()
+        self._last = 0
+
+    def _on_training_start(self) -> None:
+        self._last = self.num_timesteps
+
+    def _on_step(self) -> bool:
+        every, n = self.cfg.eval.every, self.num_timesteps
+        if every and n - self._last >= every and n < self.cfg.steps:  # the end is evaluated
+            # by ``runner.finish``, after the last update
+            self._last = n
+            self.run_eval()
+        return True
+
+    def run_eval(self) -> dict[str, float]:
+        stats = self.model.get_vec_normalize_env()
+        team = dict(self.team)
+        team[self.cfg.learner] = learned_policy(self.cfg, self.model, stats,
+                                                self.team[self.cfg.learner])
+        summary = summarize(evaluate(self.env, team, self.specs, seed=self.cfg.eval.seed))
+        row = {"timesteps": self.num_timesteps,
+               "env_steps": self.num_timesteps * self.cfg.env.action_repeat,
+               "wall_s": round(time.time() - self.t0, 1)} | summary
+        self._write_row(row)
+        for k in ("success_rate", "mean_return", "mean_steps"):
+            self.logger.record(f"heldout/{k}", summary[k])
+        log.info("eval @%d: success %.2f return %.2f", row["timesteps"], summary["success_rate"],
+                 summary["mean_return"])
+        key = (summary["success_rate"], summary["mean_return"])
+        if self.best is None or key > self.best:
+            self.best = key
+            self._save(self.out / "best")
+        return row
+
+    def _save(self, where: Path) -> None:
+        where.mkdir(parents=True, exist_ok=True)
+        self.model.save(where / MODEL_NAME)
+        stats = self.model.get_vec_normalize_env()
+        if stats is not None:
+            stats.save(str(where / STATS_NAME))
+
+    def _write_row(self, row: dict) -> None:
+        path = self.out / "eval.csv"
+        new = not path.exists()
+        with path.open("a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=CURVE_FIELDS, extrasaction="ignore")
+            if new:
+                w.writeheader()
+            w.writerow(row)
+
+    def _on_training_end(self) -> None:
+        self.env.close()

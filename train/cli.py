@@ -1,0 +1,74 @@
+"""``python -m train``: train a replace or residual SB3 learner for one agent.
+
+Example::
+
+    python -m train --config train/configs/residual_drone.yaml --steps 300000 --out runs/rd
+    python -m train --algo sac --mode replace --learner rover_0 --steps 20000 --out runs/x
+    python -m train --out runs/rd --resume --steps 400000     # continue a run
+
+Values come from the defaults, then ``--config``, then flags. An existing run directory is
+never overwritten: pass ``--resume`` (same settings; ``--steps`` may grow) or a new ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from agents.sb3 import ALGOS, CONFIG_NAME, MODES
+from train.config import LEARNERS, SUITES, TrainConfig, load_yaml, merge
+from train.rundir import RunDirError
+
+log = logging.getLogger("train")
+
+FLAGS = ("algo", "mode", "learner", "suite", "steps", "seed", "out")
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m train", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--config", help="YAML file of TrainConfig values")
+    p.add_argument("--algo", choices=ALGOS)
+    p.add_argument("--mode", choices=MODES)
+    p.add_argument("--learner", choices=LEARNERS)
+    p.add_argument("--suite", choices=SUITES)
+    p.add_argument("--steps", type=int, help="learner decisions (SB3 timesteps)")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--out", help="run directory (e.g. runs/residual-drone)")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--max-minutes", type=float, help="wall-clock budget of this invocation")
+    return p
+
+
+def resolve_config(args: argparse.Namespace) -> TrainConfig:
+    """Defaults <- stored run config (when resuming) <- --config file <- flags."""
+    raw: dict = {}
+    stored = Path(args.out) / CONFIG_NAME if args.out else None
+    if args.resume and stored is not None and stored.is_file():
+        raw = load_yaml(stored)
+    if args.config:
+        raw = merge(raw, load_yaml(args.config))
+    flags = {k: getattr(args, k) for k in FLAGS if getattr(args, k) is not None}
+    if args.no_progress:
+        flags["progress_bar"] = False
+    if args.max_minutes is not None:
+        flags["max_minutes"] = args.max_minutes
+    return TrainConfig.from_dict(merge(raw, flags), where=args.config or "flags")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    from train.runner import train
+
+    try:
+        cfg = resolve_config(args)
+        out = train(cfg, resume=args.resume)
+    except (RunDirError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"run directory: {out}")
+    return 0

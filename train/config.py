@@ -1,0 +1,206 @@
+"""Training configuration: frozen dataclasses, YAML files, CLI overrides, the resolved record.
+
+A run is described by one ``TrainConfig``. It is built from the defaults, then a YAML file
+(``--config``), then command-line flags, and written back, resolved, to ``<run>/config.yaml``.
+``steps`` counts learner decisions (SB3 timesteps); each is ``env.action_repeat`` env steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from agents.sb3 import ALGOS, MODES
+
+LEARNERS = ("drone_0", "rover_0")
+SUITES = ("failure", "paper-dynamic", "smoke")
+
+DEFAULT_HYPER: dict[str, dict[str, Any]] = {
+    "ppo": {
+        "learning_rate": 3e-4, "n_steps": 2048, "batch_size": 256, "n_epochs": 5,
+        "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0,
+        "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0},
+    },
+    "sac": {
+        "learning_rate": 3e-4, "buffer_size": 100_000, "learning_starts": 1000,
+        "batch_size": 256, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
+        "policy_kwargs": {"net_arch": [64, 64]},
+    },
+    "td3": {
+        "learning_rate": 1e-3, "buffer_size": 100_000, "learning_starts": 1000,
+        "batch_size": 256, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
+        "policy_kwargs": {"net_arch": [64, 64]},
+    },
+}
+
+
+def _one_of(value: Any, valid: tuple, name: str) -> None:
+    if value not in valid:
+        raise ValueError(f"unknown {name} {value!r}; valid: {list(valid)}")
+
+
+@dataclass(frozen=True)
+class EnvSection:
+    """How the training env is built."""
+
+    action_repeat: int = 4
+    """Env steps (1/48 s each) per learner decision."""
+    reward: str = "team"
+    """``agent``: the learner's own env reward; ``team``: the sum over all agents."""
+    time_limit_s: float | None = None
+    """Episode time limit override (s) for training; None keeps the scenario's (60 s)."""
+
+    def __post_init__(self) -> None:
+        if int(self.action_repeat) != self.action_repeat or self.action_repeat < 1:
+            raise ValueError(f"env.action_repeat must be an integer >= 1, got {self.action_repeat}")
+        _one_of(self.reward, ("agent", "team"), "env.reward")
+        if self.time_limit_s is not None and self.time_limit_s <= 0:
+            raise ValueError("env.time_limit_s must be positive or null")
+
+
+@dataclass(frozen=True)
+class ResidualSection:
+    """Residual mode: executed action = clip(expert + scale * delta, -1, 1)."""
+
+    scale: float = 0.5
+    include_base_action: bool = True
+    """Append the expert's action to the learner's observation."""
+
+    def __post_init__(self) -> None:
+        if not self.scale > 0:
+            raise ValueError(f"residual.scale must be > 0, got {self.scale}")
+
+
+@dataclass(frozen=True)
+class NormalizeSection:
+    """VecNormalize settings."""
+
+    obs: bool = True
+    reward: bool = True
+    clip_obs: float = 10.0
+
+
+@dataclass(frozen=True)
+class EvalSection:
+    """Evaluation during training, on suite seeds never used for training layouts."""
+
+    every: int = 50_000
+    """Learner decisions between evaluations (0: never)."""
+    episodes: int = 25
+    seed: int = 1000
+    """Suite seed of the validation episodes (training layouts come from the env's own RNG)."""
+    time_limit_s: float | None = None
+    """Override of the validation episodes' time limit (s), for quick tests."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run (see the module docstring)."""
+
+    algo: str = "ppo"
+    mode: str = "residual"
+    learner: str = "drone_0"
+    suite: str = "failure"
+    steps: int = 100_000
+    seed: int = 0
+    out: str = "runs/default"
+    checkpoint_every: int = 50_000
+    """Learner decisions between checkpoints."""
+    torch_threads: int = 1
+    progress_bar: bool = True
+    max_minutes: float | None = None
+    """Wall-clock budget (min) of one invocation: learning stops early and the run ends as
+    usual (final model, statistics, evaluation); ``--resume`` continues toward ``steps``."""
+    hyper: dict[str, Any] = field(default_factory=dict)
+    """SB3 constructor arguments, merged over ``DEFAULT_HYPER[algo]``."""
+    env: EnvSection = field(default_factory=EnvSection)
+    residual: ResidualSection = field(default_factory=ResidualSection)
+    normalize: NormalizeSection = field(default_factory=NormalizeSection)
+    eval: EvalSection = field(default_factory=EvalSection)
+
+    def __post_init__(self) -> None:
+        _one_of(self.algo, ALGOS, "algorithm")
+        _one_of(self.mode, MODES, "mode")
+        _one_of(self.learner, LEARNERS, "learner agent")
+        _one_of(self.suite, SUITES, "suite")
+        if self.steps < 1 or self.checkpoint_every < 1:
+            raise ValueError("steps and checkpoint_every must be >= 1")
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """SB3 constructor arguments: the algorithm's defaults updated by ``hyper``."""
+        out = dict(DEFAULT_HYPER[self.algo])
+        for k, v in self.hyper.items():
+            if k == "policy_kwargs" and isinstance(v, dict):
+                v = {**out.get("policy_kwargs", {}), **v}
+            out[k] = v
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any], where: str = "config") -> TrainConfig:
+        sections = {"env": EnvSection, "residual": ResidualSection,
+                    "normalize": NormalizeSection, "eval": EvalSection}
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(raw) - known - RECORD_KEYS)
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {unknown}; valid: {sorted(known)}")
+        built: dict[str, Any] = {}
+        for k, v in raw.items():
+            if k in RECORD_KEYS:
+                continue
+            if k in sections:
+                v = _section(sections[k], v or {}, f"{where}: {k}")
+            built[k] = v
+        return cls(**built)
+
+
+RECORD_KEYS = frozenset({"expert_digest", "versions"})
+"""Keys of a resolved config that record facts of the run rather than choose anything."""
+
+
+def _section(cls: type, values: dict[str, Any], where: str) -> Any:
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {unknown}; valid: {sorted(known)}")
+    return cls(**values)
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"config file {path} does not exist")
+    raw = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(raw, dict):
+        raise ValueError(f"{path}: expected a mapping")
+    return raw
+
+
+def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """Recursive dict update (section dicts are merged key by key)."""
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict) and k != "hyper":
+            out[k] = merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def config_differences(a: dict[str, Any], b: dict[str, Any], ignore=("steps",)) -> list[str]:
+    """Dotted keys whose values differ between two resolved configs."""
+    keys = (set(a) | set(b)) - set(ignore) - RECORD_KEYS
+    out = []
+    for k in sorted(keys):
+        va, vb = a.get(k), b.get(k)
+        if isinstance(va, dict) and isinstance(vb, dict) and k != "hyper":
+            out += [f"{k}.{d}" for d in config_differences(va, vb, ())]
+        elif va != vb:
+            out.append(k)
+    return out

@@ -1,0 +1,86 @@
+"""Training and evaluation envs: the wrapper stack around one HetSwarm env, expert partners.
+
+Order: parallel env -> SingleAgentEnv (partners: the expert) -> ResidualActionWrapper (residual
+mode; base: the learner's expert) -> ActionRepeat -> Monitor -> DummyVecEnv -> VecNormalize.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import hetswarm_marl
+from agents.expert import make_expert_team
+from hetswarm_marl.scenarios.generator import family_config, generate_scenario
+from hetswarm_marl.scenarios.spec import ScenarioSpec
+from hetswarm_marl.scenarios.suites import FAILURE_RATIOS, get_suite
+from hetswarm_marl.wrappers import ActionRepeat, ResidualActionWrapper, SingleAgentEnv
+from train.config import TrainConfig
+
+log = logging.getLogger(__name__)
+
+
+class SuiteSampler:
+    """Draws training layouts of a suite's family from the env's sampler RNG (picklable)."""
+
+    def __init__(self, suite: str, time_limit_s: float | None = None):
+        if suite == "failure":
+            self.configs = [family_config("failure", speed_ratio=r) for r in FAILURE_RATIOS]
+        elif suite == "paper-dynamic":
+            self.configs = [family_config("dynamic")]
+        else:
+            self.configs = [family_config("dynamic", n_tall=5, n_low=3, n_moving=2)]
+        if time_limit_s is not None:
+            self.configs = [dataclasses.replace(c, time_limit_s=time_limit_s) for c in self.configs]
+
+    def __call__(self, rng: np.random.Generator) -> ScenarioSpec:
+        cfg = self.configs[int(rng.integers(len(self.configs)))]
+        return generate_scenario(cfg, rng, name=f"train-{cfg.family}-r{cfg.speed_ratio:g}")
+
+
+def make_parallel_env() -> Any:
+    """The raw multi-agent env (default config; layouts are passed at reset)."""
+    return hetswarm_marl.parallel_env(scenario="failure")
+
+
+def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
+    """The learner's gymnasium env, fully wrapped (up to Monitor)."""
+    env = make_parallel_env()
+    team = make_expert_team(env)
+    partners = {a: p for a, p in team.items() if a != cfg.learner}
+    sampler = SuiteSampler(cfg.suite, cfg.env.time_limit_s)
+    view: gym.Env = SingleAgentEnv(env, cfg.learner, partners, cfg.env.reward, sampler)
+    if cfg.mode == "residual":
+        view = ResidualActionWrapper(view, team[cfg.learner], cfg.residual.scale,
+                                     cfg.residual.include_base_action)
+    if cfg.env.action_repeat > 1:
+        view = ActionRepeat(view, cfg.env.action_repeat)
+    if monitor:
+        from stable_baselines3.common.monitor import Monitor
+
+        view = Monitor(view, info_keywords=("is_success",))
+    return view
+
+
+def make_vec_env(cfg: TrainConfig, stats_path: str | None = None) -> Any:
+    """DummyVecEnv + VecNormalize (fresh, or with statistics loaded from ``stats_path``)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    venv = DummyVecEnv([lambda: make_single_env(cfg)])
+    if stats_path is not None:
+        return VecNormalize.load(stats_path, venv)
+    n = cfg.normalize
+    return VecNormalize(venv, norm_obs=n.obs, norm_reward=n.reward, clip_obs=n.clip_obs,
+                        gamma=cfg.hyperparameters().get("gamma", 0.99))
+
+
+def validation_suite(cfg: TrainConfig) -> list[ScenarioSpec]:
+    """The held-out scenarios evaluated during training."""
+    specs = get_suite(cfg.suite, cfg.eval.episodes, seed=cfg.eval.seed)
+    if cfg.eval.time_limit_s is not None:
+        specs = [dataclasses.replace(s, time_limit_s=cfg.eval.time_limit_s) for s in specs]
+    return specs
