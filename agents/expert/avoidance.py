@@ -6,9 +6,10 @@ the rover's nominal command (forward speed, yaw rate) is rolled out as an arc ov
 horizon against every obstacle moving at its observed constant velocity. If the rollout comes
 closer than the clearance (and closer than the rover is now, so a rover already too close may
 still back off), a fixed set of alternative arcs is tried in order of how close to the aim point
-they end, and the first conflict-free one is taken (else the least bad). Static obstacles are
-checked over a shorter horizon, so an evasion does not run into them. Arcs are tabulated once
-in the body frame.
+they end, and the first conflict-free one is taken (else the least bad); it is kept while it
+stays conflict-free and the nominal command does not, so the rover does not dither. Static
+obstacles are checked over a shorter horizon, so an evasion does not run into them. Arcs are
+tabulated once in the body frame.
 
 ``brake``: limits the forward speed toward a static obstacle in the rover's way, so it cannot
 drive its corners into it while turning toward a deflected aim point.
@@ -49,8 +50,6 @@ class AvoidParams:
     """Yaw rates (rad/s) of the alternative arcs."""
     ref_s: float = 1.0
     """Alternatives are scored by their distance to the aim point after this time (s)."""
-    keep_bonus: float = 0.05
-    """Score bonus (m) of the alternative chosen last step (against chatter)."""
     boundary_margin: float = 0.25
     """Arcs must stay this far inside the arena (m), when the arena is known."""
 
@@ -86,7 +85,7 @@ class MovingObstacleCheck:
 
     def reset(self) -> None:
         self.active = False
-        self._last = (0.0, 0.0)
+        self._last_cand: tuple | None = None
 
     def _relevant(
         self, obstacles: Sequence[Obstacle], px: float, py: float
@@ -198,33 +197,34 @@ class MovingObstacleCheck:
         the world point the rover is heading for (alternatives are scored by how close to it
         they end after ``ref_s``)."""
         p = self.p
-        self.active = False
         if not p.enabled:
             return v, w
         near, n_moving = self._relevant(obstacles, px, py)
         if not n_moving:
+            self.active = False
             return v, w
         nominal = arc_table(v, w, self._times)
         if self.margin(nominal, near, px, py, c, s, moving_only=True) >= 0.0:
+            self.active = False
             return v, w
-        self.active = True
+        was_active, self.active = self.active, True
+        last = self._last_cand
+        if was_active and last is not None and self.margin(last[2], near, px, py, c, s) >= 0.0:
+            return last[0], last[1]  # commit to an evasion while it stays clear
         ex, ey = aim[0] - px, aim[1] - py
-        k_ref, last = self._k_ref, self._last
+        k_ref = self._k_ref
         ranked = []
         for cand in self._cands:
             bx, by = cand[2][k_ref]
-            cost = math.hypot(c * bx - s * by - ex, s * bx + c * by - ey)
-            if (cand[0], cand[1]) == last:
-                cost -= p.keep_bonus
-            ranked.append((cost, cand))
+            ranked.append((math.hypot(c * bx - s * by - ex, s * bx + c * by - ey), cand))
         ranked.sort(key=_first)
-        for _, (cv, cw, arc) in ranked:
-            if self.margin(arc, near, px, py, c, s) >= 0.0:
-                self._last = (cv, cw)
-                return self._last
-        _, (cv, cw, _) = max(ranked, key=lambda r: self.margin(r[1][2], near, px, py, c, s, False))
-        self._last = (cv, cw)
-        return self._last
+        for _, cand in ranked:
+            if self.margin(cand[2], near, px, py, c, s) >= 0.0:
+                self._last_cand = cand
+                return cand[0], cand[1]
+        _, cand = max(ranked, key=lambda r: self.margin(r[1][2], near, px, py, c, s, False))
+        self._last_cand = None  # no clear alternative: re-choose every step
+        return cand[0], cand[1]
 
 
 def _first(item: tuple) -> float:

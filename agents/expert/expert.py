@@ -219,7 +219,8 @@ class ExpertRoverPolicy(_BasePolicy):
         others = self._with_mates(vals, px, py) if self._t_valid(vals) else obs.seen
         v = brake(others, px, py, c, s, v, self.brake)
         v, w = self._check.choose(others, px, py, c, s, v, w, (ax, ay))
-        v, w = turn_guard(obs.seen, px, py, c, s, v, w, self.brake)
+        if not self._check.active:  # an evasion already keeps clear of static obstacles
+            v, w = turn_guard(obs.seen, px, py, c, s, v, w, self.brake)
         return _clip1(v / self._vmax), _clip1(w / self._wmax)
 
     def _aim(self, vals: list[float], px: float, py: float) -> tuple[float, float]:
@@ -296,14 +297,26 @@ def make_expert_team(
     avoid: AvoidParams | None = None,
     brake: BrakeParams | None = None,
     bounds: tuple[float, float, float, float] | None | str = "auto",
+    paper_faithful: bool = False,
 ) -> dict[str, _BasePolicy]:
     """One expert policy per agent of ``env`` (velocity action mode), keyed by agent id.
 
+    Parts left as None take their defaults, except that the drones' APF gets the local-minimum
+    escape (``APFParams(escape=True)``): without it a drone can stall for good between two
+    obstacles. ``paper_faithful=True`` gives the paper's controller alone instead, for
+    ablations: APF without escape, no moving-obstacle check, no brake (in this physics the rover
+    then collides on two of the four static scenarios).
     ``bounds``: the arena ``(x_min, x_max, y_min, y_max)`` the rovers keep inside; ``"auto"``
     takes it from ``env.config`` (see ``arena_bounds``), None ignores the boundary."""
     cfg = env.config
     if cfg.action_mode != "velocity":
         raise ValueError(f"the expert needs action_mode='velocity', got {cfg.action_mode!r}")
+    if paper_faithful:
+        apf = apf or APFParams()
+        avoid = avoid or AvoidParams(enabled=False)
+        brake = brake or BrakeParams(enabled=False)
+    else:
+        apf = apf or APFParams(escape=True)
     dt = 1.0 / cfg.sim.ctrl_hz
     if bounds == "auto":
         bounds = arena_bounds(cfg)

@@ -174,3 +174,15 @@ def test_team_needs_the_velocity_action_mode():
 
     with pytest.raises(ValueError, match="velocity"):
         make_expert_team(FakeEnv())
+
+
+def test_paper_faithful_team_drops_the_additions():
+    env = hetswarm_marl.parallel_env(scenario="paper-static-a")
+    try:
+        tuned, paper = make_expert_team(env), make_expert_team(env, paper_faithful=True)
+        assert tuned["drone_0"].params.escape and not paper["drone_0"].params.escape
+        assert tuned["rover_0"].avoid.enabled and not paper["rover_0"].avoid.enabled
+        assert not paper["rover_0"].brake.enabled
+        assert paper["rover_0"].impedance == tuned["rover_0"].impedance
+    finally:
+        env.close()
