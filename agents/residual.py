@@ -49,8 +49,14 @@ def single_observation(observation: np.ndarray) -> np.ndarray:
 class ResidualPolicy(HeldPolicy):
     """``base`` corrected by ``residual`` (see the module docstring)."""
 
-    def __init__(self, base: Policy, residual: Policy, scale: float,
-                 include_base_action: bool = False, repeat: int = 1):
+    def __init__(
+        self,
+        base: Policy,
+        residual: Policy,
+        scale: float,
+        include_base_action: bool = False,
+        repeat: int = 1,
+    ):
         super().__init__(repeat)
         if not scale > 0:
             raise ValueError(f"residual scale must be > 0, got {scale}")
@@ -59,14 +65,19 @@ class ResidualPolicy(HeldPolicy):
         self.scale = float(scale)
         self.include_base_action = include_base_action
 
-    def predict(self, observation: np.ndarray, state: Any = None,
-                episode_start: np.ndarray | None = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
         if episode_start is not None and bool(np.any(episode_start)):
             self.reset()
         obs = single_observation(observation)
-        base_action = np.asarray(self.base.predict(obs, deterministic=deterministic)[0],
-                                 dtype=np.float32)
+        base_action = np.asarray(
+            self.base.predict(obs, deterministic=deterministic)[0], dtype=np.float32
+        )
         if self._due():
             r_obs = np.concatenate([obs, base_action]) if self.include_base_action else obs
             self._held = np.asarray(

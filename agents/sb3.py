@@ -70,9 +70,13 @@ class SB3Policy(HeldPolicy):
             return obs
         return self.stats.normalize_obs(obs).astype(np.float32)
 
-    def predict(self, observation: np.ndarray, state: Any = None,
-                episode_start: np.ndarray | None = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
         if episode_start is not None and bool(np.any(episode_start)):
             self.reset()
         obs = single_observation(observation)
@@ -101,8 +105,11 @@ def read_config(path: Path) -> dict[str, Any]:
 
 def latest_checkpoint(run_dir: Path) -> Path | None:
     """The checkpoint with the most steps in ``run_dir/checkpoints``, or None."""
-    found = [(int(m.group(1)), p) for p in (run_dir / "checkpoints").glob("ckpt_*_steps.zip")
-             if (m := CKPT_RE.search(p.name))]
+    found = [
+        (int(m.group(1)), p)
+        for p in (run_dir / "checkpoints").glob("ckpt_*_steps.zip")
+        if (m := CKPT_RE.search(p.name))
+    ]
     return max(found)[1] if found else None
 
 
@@ -170,8 +177,10 @@ def check_spaces(model: Any, stats: Any, env: Any, agent: str, cfg: dict, where:
         )
     mean = getattr(getattr(stats, "obs_rms", None), "mean", None)
     if mean is not None and np.shape(mean) != want_obs.shape:
-        raise ValueError(f"{where}: normalisation statistics have shape {np.shape(mean)}, "
-                         f"expected {want_obs.shape}")
+        raise ValueError(
+            f"{where}: normalisation statistics have shape {np.shape(mean)}, "
+            f"expected {want_obs.shape}"
+        )
 
 
 def check_config(cfg: dict, agent: str, where: Path) -> None:
@@ -179,8 +188,9 @@ def check_config(cfg: dict, agent: str, where: Path) -> None:
         if cfg.get(key) not in valid:
             raise ValueError(f"{where}: {key} {cfg.get(key)!r} is not one of {list(valid)}")
     if cfg.get("learner") != agent:
-        raise ValueError(f"{where}: the model was trained for {cfg.get('learner')!r}, "
-                         f"not {agent!r}")
+        raise ValueError(
+            f"{where}: the model was trained for {cfg.get('learner')!r}, not {agent!r}"
+        )
 
 
 def load_policy(path: str | Path, env: Any, agent: str) -> Any:
@@ -204,12 +214,17 @@ def residual_from(model: Any, stats: Any, env: Any, agent: str, cfg: dict) -> Re
 
     recorded = cfg.get("expert_digest")
     if recorded and recorded != expert_digest():
-        log.warning("the expert's source changed since this residual was trained "
-                    "(digest %s, now %s)", recorded, expert_digest())
+        log.warning(
+            "the expert's source changed since this residual was trained (digest %s, now %s)",
+            recorded,
+            expert_digest(),
+        )
     res = cfg.get("residual") or {}
     base = make_expert_team(env)[agent]
     return ResidualPolicy(
-        base, SB3Policy(model, stats), float(res.get("scale", 0.5)),
+        base,
+        SB3Policy(model, stats),
+        float(res.get("scale", 0.5)),
         bool(res.get("include_base_action", False)),
         int((cfg.get("env") or {}).get("action_repeat", 1)),
     )

@@ -141,8 +141,11 @@ def build_experiment(args, save_folder: str):
     exp.checkpoint_at_end = False
 
     task = HetSwarmTask[args.scenario.upper()].get_task(
-        config={"time_limit_s": args.time_limit, "n_drones": args.n_drones,
-                "n_rovers": args.n_rovers}
+        config={
+            "time_limit_s": args.time_limit,
+            "n_drones": args.n_drones,
+            "n_rovers": args.n_rovers,
+        }
     )
     model = MlpConfig.get_from_yaml()
     model.num_cells = [args.hidden, args.hidden]

@@ -100,4 +100,3 @@ class NumericInfos(BaseParallelWrapper):
                 "velocity": np.asarray(info["velocity"], np.float32),
             }
         return out
-

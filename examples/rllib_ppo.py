@@ -56,8 +56,10 @@ def build_config(args):
     from ray.rllib.core.rl_module.rl_module import RLModuleSpec
 
     env_config = {
-        "scenario": args.scenario, "time_limit_s": args.time_limit,
-        "n_drones": args.n_drones, "n_rovers": args.n_rovers,
+        "scenario": args.scenario,
+        "time_limit_s": args.time_limit,
+        "n_drones": args.n_drones,
+        "n_rovers": args.n_rovers,
     }
     agents = [f"drone_{i}" for i in range(args.n_drones)]
     agents += [f"rover_{i}" for i in range(args.n_rovers)]
@@ -108,7 +110,9 @@ def run(args) -> dict:
         ray.init(address=args.address)
     else:  # a local instance, kept small: this machine is shared
         ray.init(
-            num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False,
+            num_cpus=args.num_cpus,
+            include_dashboard=False,
+            log_to_driver=False,
             object_store_memory=200 * 1024**2,
         )
     try:
@@ -145,11 +149,13 @@ def run(args) -> dict:
 
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--address", default=None,
-                   help="Ray cluster to join ('auto' or host:port); default: start a local one")
+    p.add_argument(
+        "--address",
+        default=None,
+        help="Ray cluster to join ('auto' or host:port); default: start a local one",
+    )
     p.add_argument("--num-cpus", type=int, default=2, help="CPUs of the local Ray instance")
-    p.add_argument("--num-env-runners", type=int, default=0,
-                   help="0: sample in the driver process")
+    p.add_argument("--num-env-runners", type=int, default=0, help="0: sample in the driver process")
     p.add_argument("--iterations", "--budget", type=int, default=1, dest="iterations")
     p.add_argument("--train-batch", type=int, default=256, help="env steps per iteration")
     p.add_argument("--minibatch", type=int, default=64)
@@ -158,8 +164,12 @@ def parse_args(argv=None):
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--scenario", default="dynamic", help="scenario family")
     p.add_argument("--time-limit", type=float, default=2.0, help="episode time limit (s)")
-    p.add_argument("--modules", choices=["per-agent", "per-type"], default="per-agent",
-                   help="one RLModule per agent, or one per agent type (drone, rover)")
+    p.add_argument(
+        "--modules",
+        choices=["per-agent", "per-type"],
+        default="per-agent",
+        help="one RLModule per agent, or one per agent type (drone, rover)",
+    )
     p.add_argument("--n-drones", type=int, default=1)
     p.add_argument("--n-rovers", type=int, default=1)
     p.add_argument("--checkpoint", default=None, help="save the algorithm here at the end")

@@ -112,9 +112,7 @@ class ParallelVecEnv(VecEnv):
                     self.reset_infos[k * n + j] = dict(reset_infos.get(a, {}))
             obs_out.extend(obs[a] for a in self.agents)
             info_out.extend(step_infos)
-        return (
-            np.stack(obs_out), np.asarray(rew_out, np.float32), np.asarray(done_out), info_out
-        )
+        return (np.stack(obs_out), np.asarray(rew_out, np.float32), np.asarray(done_out), info_out)
 
     def close(self) -> None:
         for env in self.envs:
@@ -152,13 +150,22 @@ def make_vec_env(kind: str, n_envs: int, scenario: str, time_limit_s: float | No
 def run(args) -> dict[str, float]:
     t0 = time.perf_counter()
     venv = make_vec_env(args.vec, args.n_envs, args.scenario, args.time_limit)
-    print(f"vec env: {args.vec}, {venv.num_envs} slots, observation {venv.observation_space.shape}"
-          f", action {venv.action_space.shape}")
+    print(
+        f"vec env: {args.vec}, {venv.num_envs} slots, observation {venv.observation_space.shape}"
+        f", action {venv.action_space.shape}"
+    )
     seed = None if args.vec == "supersuit" else args.seed  # SuperSuit's VecEnv cannot be seeded
     model = PPO(
-        "MlpPolicy", venv, n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=args.epochs,
-        learning_rate=args.lr, policy_kwargs={"net_arch": [args.hidden, args.hidden]},
-        seed=seed, device="cpu", verbose=0,
+        "MlpPolicy",
+        venv,
+        n_steps=args.n_steps,
+        batch_size=args.batch_size,
+        n_epochs=args.epochs,
+        learning_rate=args.lr,
+        policy_kwargs={"net_arch": [args.hidden, args.hidden]},
+        seed=seed,
+        device="cpu",
+        verbose=0,
     )
     model.learn(total_timesteps=args.steps)
     obs = venv.reset()
@@ -178,8 +185,14 @@ def run(args) -> dict[str, float]:
 
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--steps", "--budget", type=int, default=256, dest="steps",
-                   help="total agent-steps (VecEnv steps x slots)")
+    p.add_argument(
+        "--steps",
+        "--budget",
+        type=int,
+        default=256,
+        dest="steps",
+        help="total agent-steps (VecEnv steps x slots)",
+    )
     p.add_argument("--vec", choices=["own", "supersuit"], default="own")
     p.add_argument("--n-envs", type=int, default=2, help="env copies (x2 agents = slots)")
     p.add_argument("--n-steps", type=int, default=32, help="PPO rollout length per slot")

@@ -54,7 +54,10 @@ class StateCritic(nn.Module):
         super().__init__()
         self.n_agents = n_agents
         self.mlp = nn.Sequential(
-            nn.Linear(state_dim, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh(),
+            nn.Linear(state_dim, hidden),
+            nn.Tanh(),
+            nn.Linear(hidden, hidden),
+            nn.Tanh(),
             nn.Linear(hidden, 1),
         )
 
@@ -71,8 +74,13 @@ def build_group_modules(env, group: str, centralised_critic: bool, hidden: int =
     act_dim = act_spec.shape[-1]
     policy_net = nn.Sequential(
         MultiAgentMLP(
-            n_agent_inputs=obs_dim, n_agent_outputs=2 * act_dim, n_agents=n_agents,
-            centralized=False, share_params=True, depth=2, num_cells=hidden,
+            n_agent_inputs=obs_dim,
+            n_agent_outputs=2 * act_dim,
+            n_agents=n_agents,
+            centralized=False,
+            share_params=True,
+            depth=2,
+            num_cells=hidden,
             activation_class=nn.Tanh,
         ),
         NormalParamExtractor(),
@@ -93,12 +101,19 @@ def build_group_modules(env, group: str, centralised_critic: bool, hidden: int =
     if centralised_critic:  # MAPPO: every agent's value from the global state
         critic = TensorDictModule(
             StateCritic(env.observation_spec["state"].shape[-1], n_agents, hidden),
-            in_keys=["state"], out_keys=[(group, "state_value")],
+            in_keys=["state"],
+            out_keys=[(group, "state_value")],
         )
     else:  # IPPO: each agent's value from its own observation
         critic_net = MultiAgentMLP(
-            n_agent_inputs=obs_dim, n_agent_outputs=1, n_agents=n_agents, centralized=False,
-            share_params=True, depth=2, num_cells=hidden, activation_class=nn.Tanh,
+            n_agent_inputs=obs_dim,
+            n_agent_outputs=1,
+            n_agents=n_agents,
+            centralized=False,
+            share_params=True,
+            depth=2,
+            num_cells=hidden,
+            activation_class=nn.Tanh,
         )
         critic = TensorDictModule(
             critic_net, in_keys=[(group, "observation")], out_keys=[(group, "state_value")]
@@ -122,12 +137,19 @@ def run(args) -> dict[str, float]:
     for g in groups:
         policies[g], critics[g] = build_group_modules(env, g, centralised_critic=not args.ippo)
         loss = ClipPPOLoss(
-            actor_network=policies[g], critic_network=critics[g],
-            clip_epsilon=0.2, entropy_coeff=1e-3, normalize_advantage=False,
+            actor_network=policies[g],
+            critic_network=critics[g],
+            clip_epsilon=0.2,
+            entropy_coeff=1e-3,
+            normalize_advantage=False,
         )
         loss.set_keys(
-            reward=(g, "reward"), action=(g, "action"), sample_log_prob=(g, "action_log_prob"),
-            value=(g, "state_value"), done=(g, "done"), terminated=(g, "terminated"),
+            reward=(g, "reward"),
+            action=(g, "action"),
+            sample_log_prob=(g, "action_log_prob"),
+            value=(g, "state_value"),
+            done=(g, "done"),
+            terminated=(g, "terminated"),
         )
         loss.make_value_estimator(ValueEstimators.GAE, gamma=0.99, lmbda=0.95)
         losses[g] = loss
@@ -137,8 +159,12 @@ def run(args) -> dict[str, float]:
     if "auto_register_policy_transforms" in inspect.signature(Collector.__init__).parameters:
         extra["auto_register_policy_transforms"] = False  # the policy is stateless
     collector = Collector(
-        env, team_policy, frames_per_batch=args.frames_per_batch, total_frames=args.frames,
-        device="cpu", **extra,
+        env,
+        team_policy,
+        frames_per_batch=args.frames_per_batch,
+        total_frames=args.frames,
+        device="cpu",
+        **extra,
     )
     stats: dict[str, float] = {}
     frames = updates = 0
@@ -152,7 +178,8 @@ def run(args) -> dict[str, float]:
                     target_params=losses[g].target_critic_network_params,
                 )
             buffer = ReplayBuffer(
-                storage=LazyTensorStorage(batch.numel()), sampler=SamplerWithoutReplacement(),
+                storage=LazyTensorStorage(batch.numel()),
+                sampler=SamplerWithoutReplacement(),
                 batch_size=args.minibatch,
             )
             buffer.extend(batch.reshape(-1))
@@ -179,8 +206,14 @@ def run(args) -> dict[str, float]:
 
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--frames", "--budget", type=int, default=256, dest="frames",
-                   help="total environment frames (team steps)")
+    p.add_argument(
+        "--frames",
+        "--budget",
+        type=int,
+        default=256,
+        dest="frames",
+        help="total environment frames (team steps)",
+    )
     p.add_argument("--frames-per-batch", type=int, default=128)
     p.add_argument("--minibatch", type=int, default=64)
     p.add_argument("--epochs", type=int, default=2)

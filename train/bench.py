@@ -52,11 +52,12 @@ def raw_rate(cfg: TrainConfig, decisions: int) -> float:
 def ppo_rate(cfg: TrainConfig, decisions: int) -> float:
     """Env steps/s of PPO.learn on the same stack (collection and updates)."""
     venv = make_vec_env(cfg)
-    model = algo_class("ppo")("MlpPolicy", venv, seed=cfg.seed, device="cpu",
-                              **cfg.hyperparameters())
-    from stable_baselines3.common.logger import configure
+    model = algo_class("ppo")(
+        "MlpPolicy", venv, seed=cfg.seed, device="cpu", **cfg.hyperparameters()
+    )
+    from stable_baselines3.common.logger import Logger
 
-    model.set_logger(configure(None, []))
+    model.set_logger(Logger(folder=None, output_formats=[]))  # no SB3-* temp directory
     t0 = time.perf_counter()
     model.learn(decisions)
     rate = model.num_timesteps * cfg.env.action_repeat / (time.perf_counter() - t0)
@@ -79,12 +80,23 @@ def main(argv: list[str] | None = None) -> int:
         decisions = max(64, args.env_steps // k)
         hyper = base.get("hyper", {})
         n_steps = min(int(hyper.get("n_steps", 2048)), decisions)
-        cfg = TrainConfig.from_dict(merge(base, {
-            "algo": "ppo", "mode": args.mode, "learner": args.learner, "progress_bar": False,
-            "env": {"action_repeat": k},
-            "hyper": {**hyper, "n_steps": n_steps,
-                      "batch_size": min(int(hyper.get("batch_size", 256)), n_steps)},
-        }))
+        cfg = TrainConfig.from_dict(
+            merge(
+                base,
+                {
+                    "algo": "ppo",
+                    "mode": args.mode,
+                    "learner": args.learner,
+                    "progress_bar": False,
+                    "env": {"action_repeat": k},
+                    "hyper": {
+                        **hyper,
+                        "n_steps": n_steps,
+                        "batch_size": min(int(hyper.get("batch_size", 256)), n_steps),
+                    },
+                },
+            )
+        )
         raw = raw_rate(cfg, decisions)
         ppo = ppo_rate(cfg, decisions)
         rows.append((f"{args.mode} {args.learner} stack, random actions", k, raw, None))

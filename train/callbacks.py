@@ -19,8 +19,17 @@ from train.evaluate import evaluate, summarize
 
 log = logging.getLogger(__name__)
 
-CURVE_FIELDS = ("timesteps", "env_steps", "success_rate", "ci_low", "ci_high", "mean_return",
-                "mean_steps", "n", "wall_s")
+CURVE_FIELDS = (
+    "timesteps",
+    "env_steps",
+    "success_rate",
+    "ci_low",
+    "ci_high",
+    "mean_return",
+    "mean_steps",
+    "n",
+    "wall_s",
+)
 
 
 def learned_policy(cfg: TrainConfig, model: Any, stats: Any, expert: Any) -> Any:
@@ -28,8 +37,13 @@ def learned_policy(cfg: TrainConfig, model: Any, stats: Any, expert: Any) -> Any
     repeat = cfg.env.action_repeat
     if cfg.mode == "replace":
         return SB3Policy(model, stats, repeat)
-    return ResidualPolicy(expert, SB3Policy(model, stats), cfg.residual.scale,
-                          cfg.residual.include_base_action, repeat)
+    return ResidualPolicy(
+        expert,
+        SB3Policy(model, stats),
+        cfg.residual.scale,
+        cfg.residual.include_base_action,
+        repeat,
+    )
 
 
 class WallClockLimit(BaseCallback):
@@ -83,17 +97,24 @@ class HeldOutEval(BaseCallback):
     def run_eval(self) -> dict[str, float]:
         stats = self.model.get_vec_normalize_env()
         team = dict(self.team)
-        team[self.cfg.learner] = learned_policy(self.cfg, self.model, stats,
-                                                self.team[self.cfg.learner])
+        team[self.cfg.learner] = learned_policy(
+            self.cfg, self.model, stats, self.team[self.cfg.learner]
+        )
         summary = summarize(evaluate(self.env, team, self.specs, seed=self.cfg.eval.seed))
-        row = {"timesteps": self.num_timesteps,
-               "env_steps": self.num_timesteps * self.cfg.env.action_repeat,
-               "wall_s": round(time.time() - self.t0, 1)} | summary
+        row = {
+            "timesteps": self.num_timesteps,
+            "env_steps": self.num_timesteps * self.cfg.env.action_repeat,
+            "wall_s": round(time.time() - self.t0, 1),
+        } | summary
         self._write_row(row)
         for k in ("success_rate", "mean_return", "mean_steps"):
             self.logger.record(f"heldout/{k}", summary[k])
-        log.info("eval @%d: success %.2f return %.2f", row["timesteps"], summary["success_rate"],
-                 summary["mean_return"])
+        log.info(
+            "eval @%d: success %.2f return %.2f",
+            row["timesteps"],
+            summary["success_rate"],
+            summary["mean_return"],
+        )
         key = (summary["success_rate"], summary["mean_return"])
         if self.best is None or key > self.best:
             self.best = key

@@ -27,8 +27,11 @@ FLAGS = ("algo", "mode", "learner", "suite", "steps", "seed", "out")
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m train", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m train",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--config", help="YAML file of TrainConfig values")
     p.add_argument("--algo", choices=ALGOS)
     p.add_argument("--mode", choices=MODES)

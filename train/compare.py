@@ -48,8 +48,9 @@ def run_policy(job: tuple[str, str | None, str, int, int]) -> list[EpisodeResult
 
 
 def table(named: dict[str, list[EpisodeResult]], sources: dict[str, str]) -> str:
-    ratios = sorted({r.speed_ratio for res in named.values() for r in res
-                     if r.speed_ratio is not None})
+    ratios = sorted(
+        {r.speed_ratio for res in named.values() for r in res if r.speed_ratio is not None}
+    )
     head = ["policy", "source", "n", "success", "95% CI"] + [f"r={x:g}" for x in ratios]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, res in named.items():
@@ -58,9 +59,20 @@ def table(named: dict[str, list[EpisodeResult]], sources: dict[str, str]) -> str
         for x in ratios:
             sub = [r for r in res if r.speed_ratio == x]
             per.append(f"{sum(r.success for r in sub)}/{len(sub)}")
-        lines.append("| " + " | ".join([
-            name, sources[name], str(s["n"]), f"{s['success_rate']:.1%}",
-            f"[{s['ci_low']:.1%}, {s['ci_high']:.1%}]", *per]) + " |")
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    name,
+                    sources[name],
+                    str(s["n"]),
+                    f"{s['success_rate']:.1%}",
+                    f"[{s['ci_low']:.1%}, {s['ci_high']:.1%}]",
+                    *per,
+                ]
+            )
+            + " |"
+        )
     return "\n".join(lines)
 
 
@@ -79,15 +91,20 @@ def difference_note(named: dict[str, list[EpisodeResult]]) -> str:
         diffs = [int(r.success) - int(b.success) for r, b in zip(res, base, strict=True)]
         d = sum(diffs) / n
         sd = (sum((x - d) ** 2 for x in diffs) / max(n - 1, 1)) ** 0.5
-        half = 1.96 * sd / n ** 0.5
-        out.append(f"- {name} - expert: {d:+.1%} (paired 95% CI [{d - half:+.1%}, "
-                   f"{d + half:+.1%}]; {wins} episodes won, {losses} lost)")
+        half = 1.96 * sd / n**0.5
+        out.append(
+            f"- {name} - expert: {d:+.1%} (paired 95% CI [{d - half:+.1%}, "
+            f"{d + half:+.1%}]; {wins} episodes won, {losses} lost)"
+        )
     return "\n".join(out)
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m train.compare", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m train.compare",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--suite", default="failure", choices=SUITES)
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="suite seed (held out from training)")
@@ -109,8 +126,13 @@ def main(argv: list[str] | None = None) -> int:
         results = [run_policy(j) for j in jobs]
     named = {j[0]: r for j, r in zip(jobs, results, strict=True)}
     sources = {j[0]: j[1] or "agents.expert" for j in jobs}
-    text = (f"suite {args.suite}, {args.episodes} episodes, suite seed {args.seed}\n\n"
-            + table(named, sources) + "\n\n" + difference_note(named) + "\n")
+    text = (
+        f"suite {args.suite}, {args.episodes} episodes, suite seed {args.seed}\n\n"
+        + table(named, sources)
+        + "\n\n"
+        + difference_note(named)
+        + "\n"
+    )
     print(text)
     if args.out:
         out = Path(args.out)

@@ -21,18 +21,34 @@ SUITES = ("failure", "paper-dynamic", "smoke")
 
 DEFAULT_HYPER: dict[str, dict[str, Any]] = {
     "ppo": {
-        "learning_rate": 3e-4, "n_steps": 2048, "batch_size": 256, "n_epochs": 5,
-        "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0,
+        "learning_rate": 3e-4,
+        "n_steps": 2048,
+        "batch_size": 256,
+        "n_epochs": 5,
+        "gamma": 0.99,
+        "gae_lambda": 0.95,
+        "clip_range": 0.2,
+        "ent_coef": 0.0,
         "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0},
     },
     "sac": {
-        "learning_rate": 3e-4, "buffer_size": 100_000, "learning_starts": 1000,
-        "batch_size": 256, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
+        "learning_rate": 3e-4,
+        "buffer_size": 100_000,
+        "learning_starts": 1000,
+        "batch_size": 256,
+        "gamma": 0.99,
+        "train_freq": 1,
+        "gradient_steps": 1,
         "policy_kwargs": {"net_arch": [64, 64]},
     },
     "td3": {
-        "learning_rate": 1e-3, "buffer_size": 100_000, "learning_starts": 1000,
-        "batch_size": 256, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
+        "learning_rate": 1e-3,
+        "buffer_size": 100_000,
+        "learning_starts": 1000,
+        "batch_size": 256,
+        "gamma": 0.99,
+        "train_freq": 1,
+        "gradient_steps": 1,
         "policy_kwargs": {"net_arch": [64, 64]},
     },
 }
@@ -144,8 +160,12 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any], where: str = "config") -> TrainConfig:
-        sections = {"env": EnvSection, "residual": ResidualSection,
-                    "normalize": NormalizeSection, "eval": EvalSection}
+        sections = {
+            "env": EnvSection,
+            "residual": ResidualSection,
+            "normalize": NormalizeSection,
+            "eval": EvalSection,
+        }
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(raw) - known - RECORD_KEYS)
         if unknown:

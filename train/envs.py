@@ -55,8 +55,9 @@ def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
     sampler = SuiteSampler(cfg.suite, cfg.env.time_limit_s)
     view: gym.Env = SingleAgentEnv(env, cfg.learner, partners, cfg.env.reward, sampler)
     if cfg.mode == "residual":
-        view = ResidualActionWrapper(view, team[cfg.learner], cfg.residual.scale,
-                                     cfg.residual.include_base_action)
+        view = ResidualActionWrapper(
+            view, team[cfg.learner], cfg.residual.scale, cfg.residual.include_base_action
+        )
     if cfg.env.action_repeat > 1:
         view = ActionRepeat(view, cfg.env.action_repeat)
     if monitor:
@@ -74,8 +75,13 @@ def make_vec_env(cfg: TrainConfig, stats_path: str | None = None) -> Any:
     if stats_path is not None:
         return VecNormalize.load(stats_path, venv)
     n = cfg.normalize
-    return VecNormalize(venv, norm_obs=n.obs, norm_reward=n.reward, clip_obs=n.clip_obs,
-                        gamma=cfg.hyperparameters().get("gamma", 0.99))
+    return VecNormalize(
+        venv,
+        norm_obs=n.obs,
+        norm_reward=n.reward,
+        clip_obs=n.clip_obs,
+        gamma=cfg.hyperparameters().get("gamma", 0.99),
+    )
 
 
 def validation_suite(cfg: TrainConfig) -> list[ScenarioSpec]:

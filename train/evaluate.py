@@ -23,8 +23,9 @@ class EpisodeResult:
     speed_ratio: float | None
 
 
-def run_episode(env: Any, policies: Mapping[str, Policy], spec: ScenarioSpec,
-                seed: int) -> EpisodeResult:
+def run_episode(
+    env: Any, policies: Mapping[str, Policy], spec: ScenarioSpec, seed: int
+) -> EpisodeResult:
     """Roll out one episode of ``spec`` with one policy per agent (all on raw observations)."""
     obs, _ = env.reset(seed=seed, options={"scenario": spec})
     for p in policies.values():
@@ -39,8 +40,9 @@ def run_episode(env: Any, policies: Mapping[str, Policy], spec: ScenarioSpec,
     return EpisodeResult(spec.name, reason == "goal", str(reason), total, steps, spec.speed_ratio)
 
 
-def evaluate(env: Any, policies: Mapping[str, Policy], specs: Sequence[ScenarioSpec],
-             seed: int = 0) -> list[EpisodeResult]:
+def evaluate(
+    env: Any, policies: Mapping[str, Policy], specs: Sequence[ScenarioSpec], seed: int = 0
+) -> list[EpisodeResult]:
     """Episode ``i`` runs ``specs[i]`` with env seed ``seed + i``."""
     return [run_episode(env, policies, s, seed + i) for i, s in enumerate(specs)]
 
@@ -62,7 +64,11 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, float]:
     k = sum(r.success for r in results)
     lo, hi = wilson_interval(k, n)
     return {
-        "n": n, "successes": k, "success_rate": k / n if n else 0.0, "ci_low": lo, "ci_high": hi,
+        "n": n,
+        "successes": k,
+        "success_rate": k / n if n else 0.0,
+        "ci_low": lo,
+        "ci_high": hi,
         "mean_return": sum(r.team_return for r in results) / max(n, 1),
         "mean_steps": sum(r.steps for r in results) / max(n, 1),
     }

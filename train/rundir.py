@@ -50,8 +50,10 @@ def plan_run(cfg: TrainConfig, resume: bool) -> RunPlan:
     stored = yaml.safe_load(cfg_file.read_text())
     diff = config_differences(stored, cfg.to_dict(), ignore=RESUMABLE_CHANGES)
     if diff:
-        raise RunDirError(f"cannot resume {out}: the config differs from the stored one in "
-                          f"{diff}; resume with the same settings (only --steps may change)")
+        raise RunDirError(
+            f"cannot resume {out}: the config differs from the stored one in "
+            f"{diff}; resume with the same settings (only --steps may change)"
+        )
     return RunPlan(out, cfg, latest_checkpoint(out))
 
 

@@ -24,8 +24,11 @@ def record() -> dict[str, Any]:
 
     return {
         "expert_digest": expert_digest(),
-        "versions": {"python": platform.python_version(), "torch": str(torch.__version__),
-                     "stable_baselines3": stable_baselines3.__version__},
+        "versions": {
+            "python": platform.python_version(),
+            "torch": str(torch.__version__),
+            "stable_baselines3": stable_baselines3.__version__,
+        },
     }
 
 
@@ -34,8 +37,9 @@ def build_model(plan: RunPlan, venv: Any) -> Any:
     cfg = plan.config
     cls = algo_class(cfg.algo)
     if plan.checkpoint is None:
-        return cls("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0,
-                   **cfg.hyperparameters())
+        return cls(
+            "MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **cfg.hyperparameters()
+        )
     model = cls.load(str(plan.checkpoint), env=venv, device="cpu")
     buffer = plan.checkpoint.with_name(
         plan.checkpoint.name.replace("ckpt_", "ckpt_replay_buffer_").replace(".zip", ".pkl")
@@ -69,13 +73,24 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             finish(model, venv, out, cfg, evaluator)
         venv.close()
         return out
-    callbacks = [CheckpointCallback(cfg.checkpoint_every, str(out / "checkpoints"),
-                                    name_prefix="ckpt", save_replay_buffer=cfg.algo != "ppo",
-                                    save_vecnormalize=True), evaluator]
+    callbacks = [
+        CheckpointCallback(
+            cfg.checkpoint_every,
+            str(out / "checkpoints"),
+            name_prefix="ckpt",
+            save_replay_buffer=cfg.algo != "ppo",
+            save_vecnormalize=True,
+        ),
+        evaluator,
+    ]
     if cfg.max_minutes is not None:
         callbacks.append(WallClockLimit(cfg.max_minutes))
-    model.learn(remaining, callback=CallbackList(callbacks),
-                reset_num_timesteps=plan.checkpoint is None, progress_bar=cfg.progress_bar)
+    model.learn(
+        remaining,
+        callback=CallbackList(callbacks),
+        reset_num_timesteps=plan.checkpoint is None,
+        progress_bar=cfg.progress_bar,
+    )
     finish(model, venv, out, cfg, evaluator)
     return out
 

@@ -133,6 +133,7 @@ class HetSwarmParallelEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
         spec = self._next_scenario(options)
         self.scenario = spec
+        self.world.forget_contacts([v.body for v in self.drones + self.rovers])
         for d, ag in zip(self.drones, spec.drones, strict=True):
             d.reset((ag.start[0], ag.start[1], spec.flight_height_m), ag.start_yaw)
         for r, ag in zip(self.rovers, spec.rovers, strict=True):

@@ -67,6 +67,20 @@ class BulletWorld:
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.client)
 
+    def forget_contacts(self, bodies: list[int]) -> None:
+        """Drop Bullet's cached contact points (and their warm-start impulses) of ``bodies``.
+
+        Re-posing a body near where it was keeps its old contact points alive, so the first
+        steps of a new episode would depend on the last one. Moving the bodies far apart and
+        running collision detection once invalidates those points; callers re-pose the bodies
+        afterwards."""
+        c = self.client
+        for i, body in enumerate(bodies):
+            p.resetBasePositionAndOrientation(
+                body, (1.0e4 + 10.0 * i, 1.0e4, 50.0), (0, 0, 0, 1), physicsClientId=c
+            )
+        p.performCollisionDetection(physicsClientId=c)
+
     def contacts_of(self, body: int) -> list[int]:
         """Ids of the bodies in contact with ``body`` after the last step."""
         pts = p.getContactPoints(bodyA=body, physicsClientId=self.client)

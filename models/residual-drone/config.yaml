@@ -2,19 +2,22 @@ algo: ppo
 mode: residual
 learner: drone_0
 suite: failure
-steps: 600000
+steps: 400000
 seed: 0
-out: runs/rd-r8
-checkpoint_every: 20000
+out: runs/rd3-2hz
+checkpoint_every: 10000
 torch_threads: 1
 progress_bar: false
+max_minutes: 55.0
 hyper:
-  n_steps: 1024
-  batch_size: 128
+  n_steps: 512
+  batch_size: 64
   n_epochs: 10
-  gamma: 0.98
+  gamma: 0.95
+  policy_kwargs:
+    log_std_init: -0.5
 env:
-  action_repeat: 8
+  action_repeat: 24
   reward: team
   time_limit_s: null
 residual:
@@ -25,11 +28,11 @@ normalize:
   reward: true
   clip_obs: 10.0
 eval:
-  every: 20000
+  every: 10000
   episodes: 25
   seed: 1000
   time_limit_s: null
-expert_digest: 66e8ebfd9104
+expert_digest: 332e4d4bcc0a
 versions:
   python: 3.11.7
   torch: 2.13.0+cpu

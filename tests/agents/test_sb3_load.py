@@ -21,8 +21,19 @@ REPO = Path(__file__).resolve().parents[2]
 
 def _train(out: Path, mode: str, learner: str) -> Path:
     """A tiny run through the CLI (``train`` is a program of the repo, not installed)."""
-    cmd = [sys.executable, "-m", "train", "--config", "train/configs/smoke.yaml",
-           "--mode", mode, "--learner", learner, "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "train",
+        "--config",
+        "train/configs/smoke.yaml",
+        "--mode",
+        mode,
+        "--learner",
+        learner,
+        "--out",
+        str(out),
+    ]
     subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, timeout=120)
     return out
 

@@ -36,7 +36,12 @@ def _run_python(python: str, args: list[str], timeout: float) -> subprocess.Comp
     """Run ``python args`` in examples/ (so ``import marl_common`` works); fail with its output."""
     env = dict(os.environ, PYTHONPATH=str(EXAMPLES), PYTHONUNBUFFERED="1")
     proc = subprocess.run(
-        [python, *args], cwd=EXAMPLES, env=env, capture_output=True, text=True, timeout=timeout,
+        [python, *args],
+        cwd=EXAMPLES,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
         stdin=subprocess.DEVNULL,
     )
     if proc.returncode != 0:

@@ -36,8 +36,9 @@ def _check(stats: dict, agents=("drone_0", "rover_0")) -> None:
 
 @pytest.mark.timeout(240)
 def test_local_ray_one_module_per_agent(python, run_python, last_json):
-    proc = run_python(python, ["rllib_ppo.py", "--iterations", "1", "--train-batch", "256"],
-                      timeout=200)
+    proc = run_python(
+        python, ["rllib_ppo.py", "--iterations", "1", "--train-batch", "256"], timeout=200
+    )
     _check(last_json(proc.stdout))
 
 
@@ -47,8 +48,18 @@ def test_existing_cluster_with_an_env_runner(python, run_python, last_json):
     two rovers share the ``rover`` module."""
     proc = run_python(
         python,
-        ["-c", CLUSTER_RUN, "--num-env-runners", "1", "--train-batch", "256", "--n-rovers", "2",
-         "--modules", "per-type"],
+        [
+            "-c",
+            CLUSTER_RUN,
+            "--num-env-runners",
+            "1",
+            "--train-batch",
+            "256",
+            "--n-rovers",
+            "2",
+            "--modules",
+            "per-type",
+        ],
         timeout=200,
     )
     _check(last_json(proc.stdout), agents=("drone", "rover"))

@@ -17,8 +17,10 @@ def test_wilson_interval_brackets_the_rate():
 
 
 def test_summary_counts_successes():
-    res = [EpisodeResult("a", True, "goal", 5.0, 10, 1.0),
-           EpisodeResult("b", False, "collision", -5.0, 20, 2.0)]
+    res = [
+        EpisodeResult("a", True, "goal", 5.0, 10, 1.0),
+        EpisodeResult("b", False, "collision", -5.0, 20, 2.0),
+    ]
     s = summarize(res)
     assert s["n"] == 2 and s["success_rate"] == 0.5 and s["mean_steps"] == 15
 

@@ -28,8 +28,11 @@ class ConstantPolicy(ZeroPolicy):
 
 def _view(learner="drone_0", partner=None):
     env = hetswarm_marl.parallel_env(scenario="dynamic")
-    partners = {a: partner or ZeroPolicy(env.action_space(a).shape[0])
-                for a in env.possible_agents if a != learner}
+    partners = {
+        a: partner or ZeroPolicy(env.action_space(a).shape[0])
+        for a in env.possible_agents
+        if a != learner
+    }
     return SingleAgentEnv(env, learner, partners)
 
 
@@ -112,8 +115,9 @@ def test_base_sees_the_raw_observation_below_normalisation():
             return super().predict(observation)
 
     inner = _view()
-    venv = VecNormalize(DummyVecEnv([lambda: ResidualActionWrapper(inner, Spy([0, 0, 0]), 0.5,
-                                                                   True)]))
+    venv = VecNormalize(
+        DummyVecEnv([lambda: ResidualActionWrapper(inner, Spy([0, 0, 0]), 0.5, True)])
+    )
     venv.seed(0)
     normalized = venv.reset()
     raw = inner.env._observations()["drone_0"]

@@ -18,20 +18,15 @@ def _env():
 
 
 def _zero_partners(env, learner):
-    return {a: ZeroPolicy(env.action_space(a).shape[0]) for a in env.possible_agents
-            if a != learner}
+    return {
+        a: ZeroPolicy(env.action_space(a).shape[0]) for a in env.possible_agents if a != learner
+    }
 
 
-ROVER_RESET_BUG = pytest.mark.xfail(
-    strict=True,
-    reason="env: reset(seed) then the same rover action gives a different next observation "
-    "when the previous episode left the rover in place (contact state survives reset); "
-    "reported to the lead; remove this marker when fixed",
-)
-
-
-@pytest.mark.parametrize("learner", ["drone_0", pytest.param("rover_0", marks=ROVER_RESET_BUG)])
+@pytest.mark.parametrize("learner", ["drone_0", "rover_0"])
 def test_passes_gymnasium_check_with_expert_partner(learner):
+    """Includes gymnasium's step-determinism check: reset(seed) must forget the contact state
+    of the previous episode (it once did not, for the rover)."""
     env = _env()
     team = make_expert_team(env)
     view = SingleAgentEnv(env, learner, {a: p for a, p in team.items() if a != learner})
