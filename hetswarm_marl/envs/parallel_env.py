@@ -236,8 +236,7 @@ class HetSwarmParallelEnv(ParallelEnv):
         yaw_rate = np.array([st[3][2] for st in states])
         obstacles = self.obstacles
         if obstacles.has_moving:
-            obstacles.pose_at_time(self.t)
-            obstacles.update_velocities(self.t)
+            obstacles.state_at(self.t)
         near, dist = obstacles.surface_vectors(pos[:, :2])
         spec = self.scenario
         rel = pos[:, :2] - self._goals[:, :2]

@@ -98,15 +98,12 @@ class ObstacleField:
                 self.bodies[i], (x, y, ob.height_m / 2), (0, 0, 0, 1), physicsClientId=c
             )
 
-    def pose_at_time(self, t: float) -> None:
-        """Update the analytic centres of moving obstacles to time ``t`` (bodies untouched)."""
+    def state_at(self, t: float) -> None:
+        """Set the analytic centres and velocities of moving obstacles to time ``t`` (the
+        bodies are not touched: ``pose_at`` moves them)."""
         for i in self._moving:
             ob = self.specs[i]
             self.centres[i] = ob.motion.position_at(ob.position, t)
-
-    def update_velocities(self, t: float) -> None:
-        for i in self._moving:
-            ob = self.specs[i]
             self.velocities[i] = ob.motion.velocity_at(ob.position, t)
 
     @property
