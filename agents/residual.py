@@ -4,11 +4,14 @@
 base(obs))`` when the residual was trained with the base action in its observation. The base
 is called on every observation (it keeps its own state); the residual decides every ``repeat``
 calls and its correction is held in between, exactly as ``ActionRepeat`` above
-``ResidualActionWrapper`` did in training.
+``ResidualActionWrapper`` did in training. With a ``gate`` (``hetswarm_marl.wrappers.gate``) a
+decision that falls due while the gate is closed is a zero correction, and the gate is asked
+again at the next call, as ``GatedRepeat`` did in training.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -56,8 +59,10 @@ class ResidualPolicy(HeldPolicy):
         scale: float,
         include_base_action: bool = False,
         repeat: int = 1,
+        gate: Callable[[np.ndarray], bool] | None = None,
     ):
         super().__init__(repeat)
+        self.gate = gate
         if not scale > 0:
             raise ValueError(f"residual scale must be > 0, got {scale}")
         self.base = base
@@ -79,10 +84,14 @@ class ResidualPolicy(HeldPolicy):
             self.base.predict(obs, deterministic=deterministic)[0], dtype=np.float32
         )
         if self._due():
+            if self.gate is not None and not self.gate(obs):
+                self._held = None  # zero correction; due again at the next call
+                return compose(base_action, np.zeros_like(base_action), self.scale), state
             r_obs = np.concatenate([obs, base_action]) if self.include_base_action else obs
             self._held = np.asarray(
                 self.residual.predict(r_obs, deterministic=deterministic)[0], dtype=np.float32
             )
+            self._calls = 0  # the hold starts here
         self._tick()
         return compose(base_action, self._held, self.scale), state
 

@@ -24,6 +24,7 @@ import numpy as np
 import yaml
 
 from agents.residual import HeldPolicy, ResidualPolicy, single_observation
+from hetswarm_marl.wrappers.gate import GateParams, ThreatGate
 from hetswarm_marl.wrappers.residual import residual_observation_space
 
 log = logging.getLogger(__name__)
@@ -221,10 +222,18 @@ def residual_from(model: Any, stats: Any, env: Any, agent: str, cfg: dict) -> Re
         )
     res = cfg.get("residual") or {}
     base = make_expert_team(env)[agent]
+    gate = None
+    if res.get("gate"):
+        params = GateParams(
+            float(res.get("gate_min_speed", GateParams.min_speed)),
+            float(res.get("gate_max_distance", GateParams.max_distance)),
+        )
+        gate = ThreatGate(env.obs_layout(agent), params)
     return ResidualPolicy(
         base,
         SB3Policy(model, stats),
         float(res.get("scale", 0.5)),
         bool(res.get("include_base_action", False)),
         int((cfg.get("env") or {}).get("action_repeat", 1)),
+        gate,
     )

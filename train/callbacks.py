@@ -10,11 +10,11 @@ from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 
-from agents.expert import make_expert_team
 from agents.residual import ResidualPolicy
 from agents.sb3 import MODEL_NAME, STATS_NAME, SB3Policy
+from hetswarm_marl.wrappers.gate import ThreatGate
 from train.config import TrainConfig
-from train.envs import make_parallel_env, validation_suite
+from train.envs import make_parallel_env, make_team, validation_suite
 from train.evaluate import evaluate, summarize
 
 log = logging.getLogger(__name__)
@@ -32,17 +32,26 @@ CURVE_FIELDS = (
 )
 
 
-def learned_policy(cfg: TrainConfig, model: Any, stats: Any, expert: Any) -> Any:
-    """The deployed policy of a model being trained (same composition as ``load_policy``)."""
+def learned_policy(
+    cfg: TrainConfig, model: Any, stats: Any, expert: Any, layout: Any = None
+) -> Any:
+    """The deployed policy of a model being trained (same composition as ``load_policy``);
+    ``layout``: the learner's observation layout (needed by a gated residual)."""
     repeat = cfg.env.action_repeat
     if cfg.mode == "replace":
         return SB3Policy(model, stats, repeat)
+    gate = None
+    if cfg.residual.gate:
+        if layout is None:
+            raise ValueError("a gated residual needs the learner's observation layout")
+        gate = ThreatGate(layout, cfg.residual.gate_params())
     return ResidualPolicy(
         expert,
         SB3Policy(model, stats),
         cfg.residual.scale,
         cfg.residual.include_base_action,
         repeat,
+        gate,
     )
 
 
@@ -69,6 +78,15 @@ def previous_best(path: Path) -> tuple[float, float] | None:
     return max(keys) if keys else None
 
 
+def previous_env_steps(path: Path) -> int:
+    """Env steps reached at the last evaluation of a resumed run (0 for a new run)."""
+    if not path.is_file():
+        return 0
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    return int(float(rows[-1]["env_steps"])) if rows else 0
+
+
 class HeldOutEval(BaseCallback):
     """Every ``cfg.eval.every`` decisions: success on the validation suite, best model saved."""
 
@@ -77,9 +95,11 @@ class HeldOutEval(BaseCallback):
         self.cfg = cfg
         self.out = out
         self.specs = validation_suite(cfg)
-        self.env = make_parallel_env()
-        self.team = make_expert_team(self.env)
+        self.env = make_parallel_env(cfg)
+        self.team = make_team(cfg, self.env)
         self.best = previous_best(out / "eval.csv")
+        self.env_steps = previous_env_steps(out / "eval.csv")
+        """Env steps taken so far (with a gate or repeat, several per decision)."""
         self.t0 = time.time()
         self._last = 0
 
@@ -87,6 +107,8 @@ class HeldOutEval(BaseCallback):
         self._last = self.num_timesteps
 
     def _on_step(self) -> bool:
+        for info in self.locals.get("infos") or ():
+            self.env_steps += int(info.get("env_steps", 1))
         every, n = self.cfg.eval.every, self.num_timesteps
         if every and n - self._last >= every and n < self.cfg.steps:  # the end is evaluated
             # by ``runner.finish``, after the last update
@@ -97,13 +119,14 @@ class HeldOutEval(BaseCallback):
     def run_eval(self) -> dict[str, float]:
         stats = self.model.get_vec_normalize_env()
         team = dict(self.team)
-        team[self.cfg.learner] = learned_policy(
-            self.cfg, self.model, stats, self.team[self.cfg.learner]
+        learner = self.cfg.learner
+        team[learner] = learned_policy(
+            self.cfg, self.model, stats, self.team[learner], self.env.obs_layout(learner)
         )
         summary = summarize(evaluate(self.env, team, self.specs, seed=self.cfg.eval.seed))
         row = {
             "timesteps": self.num_timesteps,
-            "env_steps": self.num_timesteps * self.cfg.env.action_repeat,
+            "env_steps": self.env_steps,
             "wall_s": round(time.time() - self.t0, 1),
         } | summary
         self._write_row(row)

@@ -2,8 +2,9 @@
 
 Every policy is evaluated on the same scenarios (``get_suite(suite, episodes, seed)``; training
 layouts come from the env's own RNG and validation uses another suite seed, so these are
-never seen in training). One learner agent is swapped per policy, the other agents run the
-expert. Writes ``episodes.jsonl`` and ``summary.md`` to ``--out`` and prints the table.
+never seen in training). Each named policy swaps in one trained agent (``NAME=PATH``) or several
+(``NAME=PATH+PATH``: e.g. a drone and a rover residual); the other agents run the expert.
+Writes ``episodes.jsonl`` and ``summary.md`` to ``--out`` and prints the table.
 
     python -m train.compare --episodes 100 --seed 0 --policy residual=models/residual-drone
 """
@@ -29,7 +30,8 @@ def learner_of(path: str) -> str:
 
 
 def run_policy(job: tuple[str, str | None, str, int, int]) -> list[EpisodeResult]:
-    """Evaluate one named policy (None: the expert team) on the suite."""
+    """Evaluate one named policy (None: the expert team; ``a+b``: several trained agents) on
+    the suite."""
     name, path, suite, episodes, seed = job
     torch.set_num_threads(1)
     from agents.expert import make_expert_team
@@ -39,9 +41,9 @@ def run_policy(job: tuple[str, str | None, str, int, int]) -> list[EpisodeResult
 
     env = make_parallel_env()
     team = make_expert_team(env)
-    if path is not None:
-        learner = learner_of(path)
-        team[learner] = load_policy(path, env, learner)
+    for part in path.split("+") if path is not None else ():
+        learner = learner_of(part)
+        team[learner] = load_policy(part, env, learner)
     results = evaluate(env, team, get_suite(suite, episodes, seed), seed=seed)
     env.close()
     return results
@@ -99,6 +101,10 @@ def difference_note(named: dict[str, list[EpisodeResult]]) -> str:
     return "\n".join(out)
 
 
+def _is_model(path: str) -> bool:
+    return (Path(path) / CONFIG_NAME).exists() or Path(path).is_file()
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m train.compare",
@@ -116,8 +122,15 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [] if args.no_expert else [("expert", None, args.suite, args.episodes, args.seed)]
     for item in args.policy:
         name, sep, path = item.partition("=")
-        if not sep or not (Path(path) / CONFIG_NAME).exists() and not Path(path).is_file():
-            p.error(f"--policy expects NAME=PATH of a run or model directory, got {item!r}")
+        parts = path.split("+") if sep else []
+        if not parts or not all(_is_model(x) for x in parts):
+            p.error(
+                f"--policy expects NAME=PATH (or NAME=PATH+PATH, one trained policy per agent) "
+                f"of run or model directories, got {item!r}"
+            )
+        learners = [learner_of(x) for x in parts]
+        if len(set(learners)) != len(learners):
+            p.error(f"--policy {item!r}: two policies for the same agent ({learners})")
         jobs.append((name, path, args.suite, args.episodes, args.seed))
     if args.workers > 1:
         with mp.get_context("spawn").Pool(min(args.workers, len(jobs))) as pool:

@@ -15,6 +15,8 @@ from typing import Any
 import yaml
 
 from agents.sb3 import ALGOS, MODES
+from hetswarm_marl.config import RewardConfig
+from hetswarm_marl.wrappers.gate import GateParams
 
 LEARNERS = ("drone_0", "rover_0")
 SUITES = ("failure", "paper-dynamic", "smoke")
@@ -69,11 +71,23 @@ class EnvSection:
     """``agent``: the learner's own env reward; ``team``: the sum over all agents."""
     time_limit_s: float | None = None
     """Episode time limit override (s) for training; None keeps the scenario's (60 s)."""
+    reward_weights: dict[str, float] = field(default_factory=dict)
+    """Overrides of the env's ``RewardConfig`` for training, e.g. ``{link: 0.0, time: 0.0}``
+    (the env defaults weigh the rover's link and the time so heavily over a 30 s episode
+    that a success can score below an early collision)."""
+
+    def reward_config(self) -> RewardConfig:
+        return dataclasses.replace(RewardConfig(), **self.reward_weights)
 
     def __post_init__(self) -> None:
         if int(self.action_repeat) != self.action_repeat or self.action_repeat < 1:
             raise ValueError(f"env.action_repeat must be an integer >= 1, got {self.action_repeat}")
         _one_of(self.reward, ("agent", "team"), "env.reward")
+        valid = tuple(f.name for f in dataclasses.fields(RewardConfig))
+        for k, v in self.reward_weights.items():
+            _one_of(k, valid, "env.reward_weights key")
+            if not isinstance(v, int | float) or isinstance(v, bool):
+                raise ValueError(f"env.reward_weights.{k} must be a number, got {v!r}")
         if self.time_limit_s is not None and self.time_limit_s <= 0:
             raise ValueError("env.time_limit_s must be positive or null")
 
@@ -85,10 +99,29 @@ class ResidualSection:
     scale: float = 0.5
     include_base_action: bool = True
     """Append the expert's action to the learner's observation."""
+    zero_init: bool = False
+    """Start from a zero correction (the actor's output layer zeroed): the untrained policy
+    is the expert. Off by default only so the shipped models' recorded runs reproduce."""
+    gate: bool = False
+    """Decide only while a fast obstacle is close (``hetswarm_marl.wrappers.gate``); the
+    expert's action is executed unchanged otherwise."""
+    gate_min_speed: float = 0.35
+    """Gate: obstacle speed (m/s) that counts as a threat."""
+    gate_max_distance: float = 2.0
+    """Gate: surface distance (m) within which a threat opens it."""
 
     def __post_init__(self) -> None:
         if not self.scale > 0:
             raise ValueError(f"residual.scale must be > 0, got {self.scale}")
+        if not self.gate_min_speed >= 0:
+            raise ValueError(f"residual.gate_min_speed must be >= 0, got {self.gate_min_speed}")
+        if not self.gate_max_distance > 0:
+            raise ValueError(
+                f"residual.gate_max_distance must be > 0, got {self.gate_max_distance}"
+            )
+
+    def gate_params(self) -> GateParams:
+        return GateParams(self.gate_min_speed, self.gate_max_distance)
 
 
 @dataclass(frozen=True)
@@ -133,6 +166,9 @@ class TrainConfig:
     usual (final model, statistics, evaluation); ``--resume`` continues toward ``steps``."""
     hyper: dict[str, Any] = field(default_factory=dict)
     """SB3 constructor arguments, merged over ``DEFAULT_HYPER[algo]``."""
+    partners: dict[str, str] = field(default_factory=dict)
+    """Trained policies (run or model paths) driving other agents, e.g. ``{drone_0:
+    models/gated-residual-drone}``; agents not listed run the expert."""
     env: EnvSection = field(default_factory=EnvSection)
     residual: ResidualSection = field(default_factory=ResidualSection)
     normalize: NormalizeSection = field(default_factory=NormalizeSection)
@@ -145,6 +181,10 @@ class TrainConfig:
         _one_of(self.suite, SUITES, "suite")
         if self.steps < 1 or self.checkpoint_every < 1:
             raise ValueError("steps and checkpoint_every must be >= 1")
+        for agent, path in (self.partners or {}).items():
+            _one_of(agent, tuple(a for a in LEARNERS if a != self.learner), "partners agent")
+            if not isinstance(path, str) or not Path(path).exists():
+                raise ValueError(f"partners.{agent}: no run or model at {path!r}")
 
     def hyperparameters(self) -> dict[str, Any]:
         """SB3 constructor arguments: the algorithm's defaults updated by ``hyper``."""

@@ -1,7 +1,9 @@
-"""Training and evaluation envs: the wrapper stack around one HetSwarm env, expert partners.
+"""Training and evaluation envs: the wrapper stack around one HetSwarm env, partner policies
+(the expert, or trained policies named in ``cfg.partners``).
 
 Order: parallel env -> SingleAgentEnv (partners: the expert) -> ResidualActionWrapper (residual
-mode; base: the learner's expert) -> ActionRepeat -> Monitor -> DummyVecEnv -> VecNormalize.
+mode; base: the learner's expert) -> ActionRepeat, or GatedRepeat for a gated residual ->
+Monitor -> DummyVecEnv -> VecNormalize.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from hetswarm_marl.scenarios.generator import family_config, generate_scenario
 from hetswarm_marl.scenarios.spec import ScenarioSpec
 from hetswarm_marl.scenarios.suites import FAILURE_RATIOS, get_suite
 from hetswarm_marl.wrappers import ActionRepeat, ResidualActionWrapper, SingleAgentEnv
+from hetswarm_marl.wrappers.gate import GatedRepeat, ThreatGate
 from train.config import TrainConfig
 
 log = logging.getLogger(__name__)
@@ -42,15 +45,29 @@ class SuiteSampler:
         return generate_scenario(cfg, rng, name=f"train-{cfg.family}-r{cfg.speed_ratio:g}")
 
 
-def make_parallel_env() -> Any:
-    """The raw multi-agent env (default config; layouts are passed at reset)."""
-    return hetswarm_marl.parallel_env(scenario="failure")
+def make_parallel_env(cfg: TrainConfig | None = None) -> Any:
+    """The raw multi-agent env (default config, or ``cfg``'s training reward weights; layouts
+    are passed at reset)."""
+    if cfg is None or not cfg.env.reward_weights:
+        return hetswarm_marl.parallel_env(scenario="failure")
+    return hetswarm_marl.parallel_env(scenario="failure", reward=cfg.env.reward_config())
+
+
+def make_team(cfg: TrainConfig, env: Any) -> dict[str, Any]:
+    """One policy per agent: the expert, except ``cfg.partners`` (trained policies, loaded).
+    The learner's entry is its expert (the base of a residual)."""
+    from agents.sb3 import load_policy
+
+    team = make_expert_team(env)
+    for agent, path in cfg.partners.items():
+        team[agent] = load_policy(path, env, agent)
+    return team
 
 
 def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
     """The learner's gymnasium env, fully wrapped (up to Monitor)."""
-    env = make_parallel_env()
-    team = make_expert_team(env)
+    env = make_parallel_env(cfg)
+    team = make_team(cfg, env)
     partners = {a: p for a, p in team.items() if a != cfg.learner}
     sampler = SuiteSampler(cfg.suite, cfg.env.time_limit_s)
     view: gym.Env = SingleAgentEnv(env, cfg.learner, partners, cfg.env.reward, sampler)
@@ -58,7 +75,10 @@ def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
         view = ResidualActionWrapper(
             view, team[cfg.learner], cfg.residual.scale, cfg.residual.include_base_action
         )
-    if cfg.env.action_repeat > 1:
+    if cfg.mode == "residual" and cfg.residual.gate:
+        gate = ThreatGate(env.obs_layout(cfg.learner), cfg.residual.gate_params())
+        view = GatedRepeat(view, gate, cfg.env.action_repeat)
+    elif cfg.env.action_repeat > 1:
         view = ActionRepeat(view, cfg.env.action_repeat)
     if monitor:
         from stable_baselines3.common.monitor import Monitor

@@ -32,14 +32,33 @@ def record() -> dict[str, Any]:
     }
 
 
+def zero_last_layer(model: Any) -> None:
+    """Zero the actor's output layer: the untrained residual's mean correction is exactly 0,
+    so learning starts from the expert (SAC/TD3: ``actor.mu``, PPO: ``action_net``)."""
+    import torch
+
+    policy = model.policy
+    layer = policy.action_net if hasattr(policy, "action_net") else policy.actor.mu
+    linear = [m for m in layer.modules() if isinstance(m, torch.nn.Linear)][-1]
+    with torch.no_grad():
+        linear.weight.zero_()
+        linear.bias.zero_()
+    target = getattr(policy, "actor_target", None)
+    if target is not None:
+        target.load_state_dict(policy.actor.state_dict())
+
+
 def build_model(plan: RunPlan, venv: Any) -> Any:
     """A fresh SB3 model, or the checkpoint of a resumed run bound to ``venv``."""
     cfg = plan.config
     cls = algo_class(cfg.algo)
     if plan.checkpoint is None:
-        return cls(
+        model = cls(
             "MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **cfg.hyperparameters()
         )
+        if cfg.mode == "residual" and cfg.residual.zero_init:
+            zero_last_layer(model)
+        return model
     model = cls.load(str(plan.checkpoint), env=venv, device="cpu")
     buffer = plan.checkpoint.with_name(
         plan.checkpoint.name.replace("ckpt_", "ckpt_replay_buffer_").replace(".zip", ".pkl")

@@ -95,3 +95,86 @@ def test_a_run_stopped_abruptly_is_finished_on_resume(tmp_path):
     (out / "model.zip").unlink()  # as if killed after its last checkpoint
     train(tiny(tmp_path / "k", steps=64), resume=True)
     assert algo_class("ppo").load(str(out / "model.zip")).num_timesteps == 64
+
+
+ALWAYS_OPEN = {"gate": True, "gate_min_speed": 0.0, "gate_max_distance": 50.0}
+
+
+def test_gated_zero_init_residual_loads_as_the_expert(tmp_path):
+    """Before its first update a zero-initialised (gated) residual executes the expert's
+    actions exactly; the loaded policy carries the gate recorded in the run's config."""
+    hyper = SAC_TINY | {"learning_starts": 1000}  # no gradient step within 64 decisions
+    cfg = tiny(tmp_path / "g", algo="sac", residual={"zero_init": True, **ALWAYS_OPEN})
+    cfg = TrainConfig.from_dict(merge(cfg.to_dict(), {"hyper": hyper}))
+    out = train(cfg)
+    env = hetswarm_marl.parallel_env(scenario="dynamic")
+    policy = load_policy(out, env, "drone_0")
+    assert policy.gate is not None and policy.gate.params.max_distance == 50.0
+    from agents.expert import make_expert_team
+
+    team = make_expert_team(env)
+    expert = team["drone_0"]
+    obs, _ = env.reset(seed=0)
+    for _ in range(60):
+        mine = policy.predict(obs["drone_0"])[0]
+        np.testing.assert_array_equal(mine, expert.predict(obs["drone_0"])[0])
+        obs, *_ = env.step({"drone_0": mine, "rover_0": team["rover_0"].predict(obs["rover_0"])[0]})
+    env.close()
+
+
+def test_gate_that_never_opens_is_a_clear_error(tmp_path):
+    cfg = tiny(tmp_path / "n", residual={"gate": True})  # smoke suite: no fast obstacle
+    with pytest.raises(RuntimeError, match="gate never opened"):
+        train(cfg)
+
+
+def test_bad_gate_setting_names_the_field(tmp_path):
+    with pytest.raises(ValueError, match="residual.gate_max_distance"):
+        tiny(tmp_path / "b", residual={"gate": True, "gate_max_distance": -1.0})
+
+
+def test_a_trained_partner_drives_the_other_agent_in_training_and_compare(tmp_path, capsys):
+    from agents.residual import ResidualPolicy
+    from train import compare
+    from train.envs import make_parallel_env, make_team
+
+    drone = train(tiny(tmp_path / "drone"))  # residual drone_0 (smoke config)
+    cfg = tiny(
+        tmp_path / "rover", mode="replace", learner="rover_0", partners={"drone_0": str(drone)}
+    )
+    team = make_team(cfg, make_parallel_env())
+    assert isinstance(team["drone_0"], ResidualPolicy)
+    rover = train(cfg)
+    assert load_yaml(rover / "config.yaml")["partners"] == {"drone_0": str(drone)}
+    args = ["--suite", "smoke", "--episodes", "1", "--no-expert"]
+    assert compare.main([*args, "--policy", f"both={drone}+{rover}"]) == 0
+    assert "| both |" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        compare.main([*args, "--policy", f"twice={drone}+{drone}"])
+
+
+@pytest.mark.parametrize(
+    "partners,match",
+    [
+        ({"drone_0": "runs/does-not-exist"}, "partners.drone_0: no run or model"),
+        ({"rover_0": "."}, "unknown partners agent 'rover_0'"),  # the learner itself
+        ({"tank_0": "."}, "unknown partners agent 'tank_0'"),
+    ],
+)
+def test_bad_partners_are_named(tmp_path, partners, match):
+    with pytest.raises(ValueError, match=match):
+        tiny(tmp_path / "p", learner="rover_0", partners=partners)
+
+
+def test_training_reward_weights_reach_the_env_and_bad_keys_are_named(tmp_path):
+    from train.envs import make_single_env
+
+    cfg = tiny(tmp_path / "w", env={"reward_weights": {"link": 0.0, "time": 0.0}})
+    view = make_single_env(cfg, monitor=False)
+    reward = view.unwrapped.env.config.reward  # SingleAgentEnv -> its HetSwarmParallelEnv
+    assert reward.link == 0.0 and reward.time == 0.0
+    assert reward.collision == -10.0  # the rest keep the env's defaults
+    with pytest.raises(ValueError, match="env.reward_weights key 'speed'"):
+        tiny(tmp_path / "b", env={"reward_weights": {"speed": 1.0}})
+    with pytest.raises(ValueError, match="env.reward_weights.goal must be a number"):
+        tiny(tmp_path / "c", env={"reward_weights": {"goal": "lots"}})
