@@ -172,17 +172,21 @@ class ObservationConfig:
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Reward weights (see the env card in ``hetswarm_marl/envs/hetswarm_v0.py``)."""
+    """Reward weights (see the env card in ``hetswarm_marl/envs/hetswarm_v0.py``).
+
+    The defaults keep the outcomes in order for a ~30 s crossing (1,440 steps at 48 Hz): a
+    team success scores above a collision, whatever the route length (an earlier -0.01 per
+    step and -0.05 link weight made many expert successes score below early collisions)."""
 
     progress: float = 1.0
     """Per metre of planar progress toward the agent's goal."""
-    time: float = -0.01
-    """Per control step."""
+    time: float = -0.002
+    """Per control step (-2.9 over a 30 s episode)."""
     collision: float = -10.0
     """Once, to the agent that collides (or leaves the arena)."""
     goal: float = 10.0
     """Once, to every agent when the whole team has arrived."""
-    link: float = -0.05
+    link: float = -0.01
     """Rovers only: per step and per metre the leader is beyond ``link_slack_m``."""
     link_slack_m: float = 1.0
     """Leader distance a rover may keep without the link penalty (m)."""
