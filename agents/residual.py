@@ -6,7 +6,9 @@ is called on every observation (it keeps its own state); the residual decides ev
 calls and its correction is held in between, exactly as ``ActionRepeat`` above
 ``ResidualActionWrapper`` did in training. With a ``gate`` (``hetswarm_marl.wrappers.gate``) a
 decision that falls due while the gate is closed is a zero correction, and the gate is asked
-again at the next call, as ``GatedRepeat`` did in training.
+again at the next call, as ``GatedRepeat`` did in training. With a ``view``
+(``hetswarm_marl.wrappers.threat_view``) the residual sees ``view.observe(obs, base(obs))`` and
+its held correction is rotated by ``view.to_world`` at every call.
 """
 
 from __future__ import annotations
@@ -60,9 +62,11 @@ class ResidualPolicy(HeldPolicy):
         include_base_action: bool = False,
         repeat: int = 1,
         gate: Callable[[np.ndarray], bool] | None = None,
+        view: Any = None,
     ):
         super().__init__(repeat)
         self.gate = gate
+        self.view = view
         if not scale > 0:
             raise ValueError(f"residual scale must be > 0, got {scale}")
         self.base = base
@@ -87,13 +91,19 @@ class ResidualPolicy(HeldPolicy):
             if self.gate is not None and not self.gate(obs):
                 self._held = None  # zero correction; due again at the next call
                 return compose(base_action, np.zeros_like(base_action), self.scale), state
-            r_obs = np.concatenate([obs, base_action]) if self.include_base_action else obs
+            r_obs = self._learner_obs(obs, base_action)
             self._held = np.asarray(
                 self.residual.predict(r_obs, deterministic=deterministic)[0], dtype=np.float32
             )
             self._calls = 0  # the hold starts here
         self._tick()
-        return compose(base_action, self._held, self.scale), state
+        delta = self._held if self.view is None else self.view.to_world(self._held, obs)
+        return compose(base_action, delta, self.scale), state
+
+    def _learner_obs(self, obs: np.ndarray, base_action: np.ndarray) -> np.ndarray:
+        if self.view is not None:
+            return self.view.observe(obs, base_action)
+        return np.concatenate([obs, base_action]) if self.include_base_action else obs
 
     def reset(self) -> None:
         self._forget()

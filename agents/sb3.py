@@ -26,6 +26,7 @@ import yaml
 from agents.residual import HeldPolicy, ResidualPolicy, single_observation
 from hetswarm_marl.wrappers.gate import GateParams, ThreatGate
 from hetswarm_marl.wrappers.residual import residual_observation_space
+from hetswarm_marl.wrappers.threat_view import ThreatView
 
 log = logging.getLogger(__name__)
 
@@ -166,8 +167,13 @@ def check_spaces(model: Any, stats: Any, env: Any, agent: str, cfg: dict, where:
     """Raise ValueError if the model cannot act for ``agent`` in ``env``."""
     res = cfg.get("residual", {}) or {}
     include = cfg["mode"] == "residual" and bool(res.get("include_base_action", False))
-    want_obs = residual_observation_space(
-        env.observation_space(agent), env.action_space(agent), include
+    view = learner_view(env, agent, res) if cfg["mode"] == "residual" else None
+    want_obs = (
+        view.observation_space
+        if view is not None
+        else residual_observation_space(
+            env.observation_space(agent), env.action_space(agent), include
+        )
     )
     want_act = env.action_space(agent).shape
     got_obs, got_act = model.observation_space.shape, model.action_space.shape
@@ -229,6 +235,7 @@ def residual_from(model: Any, stats: Any, env: Any, agent: str, cfg: dict) -> Re
             float(res.get("gate_max_distance", GateParams.max_distance)),
         )
         gate = ThreatGate(env.obs_layout(agent), params)
+    view = learner_view(env, agent, res)
     return ResidualPolicy(
         base,
         SB3Policy(model, stats),
@@ -236,4 +243,13 @@ def residual_from(model: Any, stats: Any, env: Any, agent: str, cfg: dict) -> Re
         bool(res.get("include_base_action", False)),
         int((cfg.get("env") or {}).get("action_repeat", 1)),
         gate,
+        view,
     )
+
+
+def learner_view(env: Any, agent: str, res: dict) -> ThreatView | None:
+    """The residual's ``ThreatView`` when it was trained with ``features: threat``."""
+    if res.get("features", "full") != "threat":
+        return None
+    speed = float(res.get("gate_min_speed", GateParams.min_speed))
+    return ThreatView(env.obs_layout(agent), min_speed=speed)

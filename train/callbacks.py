@@ -13,6 +13,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from agents.residual import ResidualPolicy
 from agents.sb3 import MODEL_NAME, STATS_NAME, SB3Policy
 from hetswarm_marl.wrappers.gate import ThreatGate
+from hetswarm_marl.wrappers.threat_view import ThreatView
 from train.config import TrainConfig
 from train.envs import make_parallel_env, make_team, validation_suite
 from train.evaluate import evaluate, summarize
@@ -40,11 +41,11 @@ def learned_policy(
     repeat = cfg.env.action_repeat
     if cfg.mode == "replace":
         return SB3Policy(model, stats, repeat)
-    gate = None
-    if cfg.residual.gate:
-        if layout is None:
-            raise ValueError("a gated residual needs the learner's observation layout")
-        gate = ThreatGate(layout, cfg.residual.gate_params())
+    res = cfg.residual
+    if (res.gate or res.features == "threat") and layout is None:
+        raise ValueError("a gated or threat-view residual needs the learner's layout")
+    gate = ThreatGate(layout, res.gate_params()) if res.gate else None
+    view = ThreatView(layout, min_speed=res.gate_min_speed) if res.features == "threat" else None
     return ResidualPolicy(
         expert,
         SB3Policy(model, stats),
@@ -52,6 +53,7 @@ def learned_policy(
         cfg.residual.include_base_action,
         repeat,
         gate,
+        view,
     )
 
 

@@ -19,6 +19,7 @@ from hetswarm_marl.config import RewardConfig
 from hetswarm_marl.wrappers.gate import GateParams
 
 LEARNERS = ("drone_0", "rover_0")
+FEATURES = ("full", "threat")
 SUITES = ("failure", "paper-dynamic", "smoke")
 
 DEFAULT_HYPER: dict[str, dict[str, Any]] = {
@@ -99,6 +100,11 @@ class ResidualSection:
     scale: float = 0.5
     include_base_action: bool = True
     """Append the expert's action to the learner's observation."""
+    features: str = "full"
+    """What the learner observes: ``full`` (the agent's observation, plus the expert's action
+    with ``include_base_action``) or ``threat`` (``hetswarm_marl.wrappers.threat_view``: a
+    compact goal-frame view of the fast obstacles; a drone's correction is then in that frame
+    too)."""
     zero_init: bool = False
     """Start from a zero correction (the actor's output layer zeroed): the untrained policy
     is the expert. Off by default only so the shipped models' recorded runs reproduce."""
@@ -113,6 +119,7 @@ class ResidualSection:
     def __post_init__(self) -> None:
         if not self.scale > 0:
             raise ValueError(f"residual.scale must be > 0, got {self.scale}")
+        _one_of(self.features, FEATURES, "residual.features")
         if not self.gate_min_speed >= 0:
             raise ValueError(f"residual.gate_min_speed must be >= 0, got {self.gate_min_speed}")
         if not self.gate_max_distance > 0:

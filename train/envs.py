@@ -22,6 +22,7 @@ from hetswarm_marl.scenarios.spec import ScenarioSpec
 from hetswarm_marl.scenarios.suites import FAILURE_RATIOS, get_suite
 from hetswarm_marl.wrappers import ActionRepeat, ResidualActionWrapper, SingleAgentEnv
 from hetswarm_marl.wrappers.gate import GatedRepeat, ThreatGate
+from hetswarm_marl.wrappers.threat_view import ThreatView
 from train.config import TrainConfig
 
 log = logging.getLogger(__name__)
@@ -72,8 +73,12 @@ def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
     sampler = SuiteSampler(cfg.suite, cfg.env.time_limit_s)
     view: gym.Env = SingleAgentEnv(env, cfg.learner, partners, cfg.env.reward, sampler)
     if cfg.mode == "residual":
+        res = cfg.residual
+        learner_view = None
+        if res.features == "threat":
+            learner_view = ThreatView(env.obs_layout(cfg.learner), min_speed=res.gate_min_speed)
         view = ResidualActionWrapper(
-            view, team[cfg.learner], cfg.residual.scale, cfg.residual.include_base_action
+            view, team[cfg.learner], res.scale, res.include_base_action, learner_view
         )
     if cfg.mode == "residual" and cfg.residual.gate:
         gate = ThreatGate(env.obs_layout(cfg.learner), cfg.residual.gate_params())

@@ -14,6 +14,7 @@ from hetswarm_marl.wrappers.residual import (
     residual_observation_space,
 )
 from hetswarm_marl.wrappers.single_agent import REWARD_MODES, SingleAgentEnv
+from hetswarm_marl.wrappers.threat_view import ThreatView
 
 __all__ = [
     "REWARD_MODES",
@@ -23,6 +24,7 @@ __all__ = [
     "ResidualActionWrapper",
     "SingleAgentEnv",
     "ThreatGate",
+    "ThreatView",
     "compose",
     "residual_observation_space",
 ]

@@ -82,10 +82,15 @@ class GatedRepeat(gym.Wrapper):
         self.repeat = int(repeat)
         self._zero = np.zeros(env.action_space.shape, dtype=np.float32)
 
+    def _raw(self, obs: np.ndarray) -> np.ndarray:
+        """The raw observation the gate reads (the residual wrapper's, when it has a view)."""
+        raw = getattr(self.env, "last_raw_observation", None)
+        return obs if raw is None else raw
+
     def _skip(self, obs: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict, int]:
         total, steps, info = 0.0, 0, {}
         terminated = truncated = False
-        while not self.gate(obs):
+        while not self.gate(self._raw(obs)):
             obs, reward, terminated, truncated, info = self.env.step(self._zero)
             total += float(reward)
             steps += 1

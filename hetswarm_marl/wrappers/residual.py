@@ -44,8 +44,15 @@ class ResidualActionWrapper(gym.Wrapper):
     """Learner action = correction of ``base``'s action (see the module docstring)."""
 
     def __init__(
-        self, env: gym.Env, base: Any, scale: float = 0.5, include_base_action: bool = False
+        self,
+        env: gym.Env,
+        base: Any,
+        scale: float = 0.5,
+        include_base_action: bool = False,
+        view: Any = None,
     ):
+        """``view``: optional ``ThreatView``; the learner then observes ``view.observe(obs,
+        base_action)`` and its correction is ``view.to_world(delta, obs)``."""
         super().__init__(env)
         if not isinstance(env.action_space, spaces.Box):
             raise TypeError("ResidualActionWrapper needs a Box action space")
@@ -56,13 +63,22 @@ class ResidualActionWrapper(gym.Wrapper):
         self.include_base_action = include_base_action
         inner = env.action_space
         self.action_space = spaces.Box(-1.0, 1.0, inner.shape, dtype=np.float32)
-        self.observation_space = residual_observation_space(
-            env.observation_space, inner, include_base_action
-        )
+        self.view = view
+        if view is not None:
+            self.observation_space = view.observation_space
+        else:
+            self.observation_space = residual_observation_space(
+                env.observation_space, inner, include_base_action
+            )
         self._base_action: np.ndarray | None = None
+        self.last_raw_observation: np.ndarray | None = None
+        """The env's (raw) observation behind the learner's last one."""
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
+        self.last_raw_observation = obs
         self._base_action = np.asarray(self.base.predict(obs)[0], dtype=np.float32)
+        if self.view is not None:
+            return self.view.observe(obs, self._base_action)
         if not self.include_base_action:
             return obs
         return np.concatenate([obs, self._base_action]).astype(np.float32)
@@ -76,6 +92,8 @@ class ResidualActionWrapper(gym.Wrapper):
         if self._base_action is None:
             raise RuntimeError("step() called before reset(); call reset()")
         base_action = self._base_action
+        if self.view is not None:
+            action = self.view.to_world(action, self.last_raw_observation)
         executed = compose(base_action, action, self.scale)
         obs, reward, terminated, truncated, info = self.env.step(executed)
         info = dict(info)

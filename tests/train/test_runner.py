@@ -100,16 +100,19 @@ def test_a_run_stopped_abruptly_is_finished_on_resume(tmp_path):
 ALWAYS_OPEN = {"gate": True, "gate_min_speed": 0.0, "gate_max_distance": 50.0}
 
 
-def test_gated_zero_init_residual_loads_as_the_expert(tmp_path):
+@pytest.mark.parametrize("features", ["full", "threat"])
+def test_gated_zero_init_residual_loads_as_the_expert(tmp_path, features):
     """Before its first update a zero-initialised (gated) residual executes the expert's
     actions exactly; the loaded policy carries the gate recorded in the run's config."""
     hyper = SAC_TINY | {"learning_starts": 1000}  # no gradient step within 64 decisions
-    cfg = tiny(tmp_path / "g", algo="sac", residual={"zero_init": True, **ALWAYS_OPEN})
+    residual = {"zero_init": True, "features": features, **ALWAYS_OPEN}
+    cfg = tiny(tmp_path / "g", algo="sac", residual=residual)
     cfg = TrainConfig.from_dict(merge(cfg.to_dict(), {"hyper": hyper}))
     out = train(cfg)
     env = hetswarm_marl.parallel_env(scenario="dynamic")
     policy = load_policy(out, env, "drone_0")
     assert policy.gate is not None and policy.gate.params.max_distance == 50.0
+    assert (policy.view is not None) == (features == "threat")
     from agents.expert import make_expert_team
 
     team = make_expert_team(env)

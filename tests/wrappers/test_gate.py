@@ -18,6 +18,7 @@ from hetswarm_marl.wrappers import (
     ResidualActionWrapper,
     SingleAgentEnv,
     ThreatGate,
+    ThreatView,
 )
 
 REPEAT = 6
@@ -77,12 +78,18 @@ def _spec():
     return get_suite("failure", 5, seed=3)[4]  # speed ratio 3: the gate opens mid-route
 
 
-def _training_rollout(agent: str, spec, seed: int):
+def _view(env, agent, threat: bool):
+    return ThreatView(env.obs_layout(agent)) if threat else None
+
+
+def _training_rollout(agent: str, spec, seed: int, threat: bool = False):
     """Executed actions (one per env step) and decision count through GatedRepeat."""
     env = hetswarm_marl.parallel_env(scenario="failure")
     team = make_expert_team(env)
     partners = {a: p for a, p in team.items() if a != agent}
-    view = ResidualActionWrapper(SingleAgentEnv(env, agent, partners), team[agent], 0.7, True)
+    view = ResidualActionWrapper(
+        SingleAgentEnv(env, agent, partners), team[agent], 0.7, True, _view(env, agent, threat)
+    )
     executed: list[np.ndarray] = []
     inner_step = view.step
 
@@ -99,7 +106,7 @@ def _training_rollout(agent: str, spec, seed: int):
     skipped_at_reset = len(executed)
     decisions, steps = 0, skipped_at_reset
     while True:
-        assert gate(obs[: -residual.n]), "a decision was asked for while the gate was closed"
+        assert gate(view.last_raw_observation), "a decision was asked for with the gate closed"
         obs, _, term, trunc, info = gated.step(residual.predict(obs)[0])
         decisions += 1
         steps += info["env_steps"]
@@ -110,13 +117,14 @@ def _training_rollout(agent: str, spec, seed: int):
     return executed, decisions, skipped_at_reset
 
 
-def _deployed_rollout(agent: str, spec, seed: int):
+def _deployed_rollout(agent: str, spec, seed: int, threat: bool = False):
     env = hetswarm_marl.parallel_env(scenario="failure")
     team = make_expert_team(env)
     n = env.action_space(agent).shape[0]
     base = make_expert_team(env)[agent]
     gate = ThreatGate(env.obs_layout(agent))
-    team[agent] = ResidualPolicy(base, TanhResidual(n), 0.7, True, REPEAT, gate)
+    view = _view(env, agent, threat)
+    team[agent] = ResidualPolicy(base, TanhResidual(n), 0.7, True, REPEAT, gate, view)
     obs, _ = env.reset(seed=seed, options={"scenario": spec})
     for p in team.values():
         p.reset()
@@ -129,11 +137,12 @@ def _deployed_rollout(agent: str, spec, seed: int):
     return executed
 
 
+@pytest.mark.parametrize("threat", [False, True], ids=["full", "threat-view"])
 @pytest.mark.parametrize("agent", ["drone_0", "rover_0"])
-def test_gated_training_and_deployment_execute_the_same_actions(agent):
+def test_gated_training_and_deployment_execute_the_same_actions(agent, threat):
     spec, seed = _spec(), 11
-    trained, decisions, skipped = _training_rollout(agent, spec, seed)
-    deployed = _deployed_rollout(agent, spec, seed)
+    trained, decisions, skipped = _training_rollout(agent, spec, seed, threat)
+    deployed = _deployed_rollout(agent, spec, seed, threat)
     assert skipped > 48, "the gate should stay closed for the first second at least"
     assert 0 < decisions < len(trained) / REPEAT
     assert len(trained) == len(deployed)
