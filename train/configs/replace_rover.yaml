@@ -6,7 +6,7 @@ learner: rover_0
 suite: failure
 steps: 600000
 checkpoint_every: 20000
-env: {action_repeat: 8, reward: team}
+env: {action_repeat: 8, reward: team, reward_weights: {time: -0.01, link: -0.05}}
 hyper:
   n_steps: 1024
   batch_size: 128

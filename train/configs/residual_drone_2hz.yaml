@@ -8,7 +8,7 @@ learner: drone_0
 suite: failure
 steps: 400000
 checkpoint_every: 10000
-env: {action_repeat: 24, reward: team}
+env: {action_repeat: 24, reward: team, reward_weights: {time: -0.01, link: -0.05}}
 residual: {scale: 0.5, include_base_action: true}
 hyper:
   n_steps: 512
