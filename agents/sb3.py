@@ -167,7 +167,7 @@ def check_spaces(model: Any, stats: Any, env: Any, agent: str, cfg: dict, where:
     """Raise ValueError if the model cannot act for ``agent`` in ``env``."""
     res = cfg.get("residual", {}) or {}
     include = cfg["mode"] == "residual" and bool(res.get("include_base_action", False))
-    view = learner_view(env, agent, res) if cfg["mode"] == "residual" else None
+    view = threat_view(env.obs_layout(agent), res) if cfg["mode"] == "residual" else None
     want_obs = (
         view.observation_space
         if view is not None
@@ -226,30 +226,39 @@ def residual_from(model: Any, stats: Any, env: Any, agent: str, cfg: dict) -> Re
             recorded,
             expert_digest(),
         )
-    res = cfg.get("residual") or {}
     base = make_expert_team(env)[agent]
+    repeat = int((cfg.get("env") or {}).get("action_repeat", 1))
+    return compose_residual(
+        base, SB3Policy(model, stats), env.obs_layout(agent), cfg.get("residual") or {}, repeat
+    )
+
+
+def compose_residual(
+    base: Any, residual: Any, layout: Any, res: dict, repeat: int
+) -> ResidualPolicy:
+    """``base`` + ``residual`` as a run's ``residual`` section (a dict) records it: scale,
+    expert action in the observation, threat gate and threat view."""
     gate = None
     if res.get("gate"):
         params = GateParams(
             float(res.get("gate_min_speed", GateParams.min_speed)),
             float(res.get("gate_max_distance", GateParams.max_distance)),
         )
-        gate = ThreatGate(env.obs_layout(agent), params)
-    view = learner_view(env, agent, res)
+        gate = ThreatGate(layout, params)
     return ResidualPolicy(
         base,
-        SB3Policy(model, stats),
+        residual,
         float(res.get("scale", 0.5)),
         bool(res.get("include_base_action", False)),
-        int((cfg.get("env") or {}).get("action_repeat", 1)),
+        repeat,
         gate,
-        view,
+        threat_view(layout, res),
     )
 
 
-def learner_view(env: Any, agent: str, res: dict) -> ThreatView | None:
+def threat_view(layout: Any, res: dict) -> ThreatView | None:
     """The residual's ``ThreatView`` when it was trained with ``features: threat``."""
     if res.get("features", "full") != "threat":
         return None
     speed = float(res.get("gate_min_speed", GateParams.min_speed))
-    return ThreatView(env.obs_layout(agent), min_speed=speed)
+    return ThreatView(layout, min_speed=speed)

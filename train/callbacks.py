@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import logging
 import time
 from pathlib import Path
@@ -10,10 +11,7 @@ from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 
-from agents.residual import ResidualPolicy
-from agents.sb3 import MODEL_NAME, STATS_NAME, SB3Policy
-from hetswarm_marl.wrappers.gate import ThreatGate
-from hetswarm_marl.wrappers.threat_view import ThreatView
+from agents.sb3 import MODEL_NAME, STATS_NAME, SB3Policy, compose_residual
 from train.config import TrainConfig
 from train.envs import make_parallel_env, make_team, validation_suite
 from train.evaluate import evaluate, summarize
@@ -33,28 +31,14 @@ CURVE_FIELDS = (
 )
 
 
-def learned_policy(
-    cfg: TrainConfig, model: Any, stats: Any, expert: Any, layout: Any = None
-) -> Any:
-    """The deployed policy of a model being trained (same composition as ``load_policy``);
-    ``layout``: the learner's observation layout (needed by a gated residual)."""
+def learned_policy(cfg: TrainConfig, model: Any, stats: Any, expert: Any, layout: Any) -> Any:
+    """The deployed policy of a model being trained (the composition ``load_policy`` uses);
+    ``layout``: the learner's observation layout (read by a gate or threat view)."""
     repeat = cfg.env.action_repeat
     if cfg.mode == "replace":
         return SB3Policy(model, stats, repeat)
-    res = cfg.residual
-    if (res.gate or res.features == "threat") and layout is None:
-        raise ValueError("a gated or threat-view residual needs the learner's layout")
-    gate = ThreatGate(layout, res.gate_params()) if res.gate else None
-    view = ThreatView(layout, min_speed=res.gate_min_speed) if res.features == "threat" else None
-    return ResidualPolicy(
-        expert,
-        SB3Policy(model, stats),
-        cfg.residual.scale,
-        cfg.residual.include_base_action,
-        repeat,
-        gate,
-        view,
-    )
+    res = dataclasses.asdict(cfg.residual)
+    return compose_residual(expert, SB3Policy(model, stats), layout, res, repeat)
 
 
 class WallClockLimit(BaseCallback):

@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from hetswarm_marl.envs.layout import OBSTACLE_FEATURES
+from hetswarm_marl.wrappers.repeat import ActionRepeat
 
 _DIST = OBSTACLE_FEATURES.index("dist")
 _VX = OBSTACLE_FEATURES.index("vx")
@@ -70,16 +71,13 @@ class ThreatGate:
         return bool(hit.any())
 
 
-class GatedRepeat(gym.Wrapper):
+class GatedRepeat(ActionRepeat):
     """Hold each decision ``repeat`` steps, then skip ahead (zero correction) while the gate is
     closed; the reward is the sum over all steps taken, ``info["env_steps"]`` their number."""
 
     def __init__(self, env: gym.Env, gate: ThreatGate, repeat: int = 1):
-        super().__init__(env)
-        if int(repeat) != repeat or repeat < 1:
-            raise ValueError(f"action repeat must be an integer >= 1, got {repeat}")
+        super().__init__(env, repeat)
         self.gate = gate
-        self.repeat = int(repeat)
         self._zero = np.zeros(env.action_space.shape, dtype=np.float32)
 
     def _raw(self, obs: np.ndarray) -> np.ndarray:
@@ -111,18 +109,12 @@ class GatedRepeat(gym.Wrapper):
         )
 
     def step(self, action: np.ndarray):
-        total, steps = 0.0, 0
-        while True:
-            obs, reward, terminated, truncated, info = self.env.step(action)
-            total += float(reward)
-            steps += 1
-            if terminated or truncated or steps == self.repeat:
-                break
+        obs, total, terminated, truncated, info = super().step(action)
         if not (terminated or truncated):
+            steps = info["env_steps"]
             obs, extra, terminated, truncated, skip_info, skipped = self._skip(obs)
             total += extra
-            steps += skipped
-            info = skip_info or info
-        info = dict(info)
-        info["env_steps"] = steps
+            if skip_info:
+                info = dict(skip_info)
+            info["env_steps"] = steps + skipped
         return obs, total, terminated, truncated, info
