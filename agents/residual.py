@@ -42,6 +42,15 @@ class HeldPolicy:
         self._calls = 0
         self._held = None
 
+    def _begin(self, observation: np.ndarray, episode_start: np.ndarray | None) -> np.ndarray:
+        """Reset at an episode start; the observation as one float32 vector."""
+        if episode_start is not None and bool(np.any(episode_start)):
+            self.reset()
+        return single_observation(observation)
+
+    def reset(self) -> None:
+        raise NotImplementedError
+
 
 def single_observation(observation: np.ndarray) -> np.ndarray:
     """The observation as a float32 vector; stateful policies act on one agent at a time."""
@@ -81,9 +90,7 @@ class ResidualPolicy(HeldPolicy):
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        if episode_start is not None and bool(np.any(episode_start)):
-            self.reset()
-        obs = single_observation(observation)
+        obs = self._begin(observation, episode_start)
         base_action = np.asarray(
             self.base.predict(obs, deterministic=deterministic)[0], dtype=np.float32
         )

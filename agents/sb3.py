@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.residual import HeldPolicy, ResidualPolicy, single_observation
+from agents.residual import HeldPolicy, ResidualPolicy
 from hetswarm_marl.wrappers.gate import GateParams, ThreatGate
 from hetswarm_marl.wrappers.residual import residual_observation_space
 from hetswarm_marl.wrappers.threat_view import ThreatView
@@ -79,9 +79,7 @@ class SB3Policy(HeldPolicy):
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        if episode_start is not None and bool(np.any(episode_start)):
-            self.reset()
-        obs = single_observation(observation)
+        obs = self._begin(observation, episode_start)
         if self._due():
             act, _ = self.model.predict(self.normalize(obs), deterministic=deterministic)
             self._held = np.clip(np.asarray(act, dtype=np.float32), -1.0, 1.0)
