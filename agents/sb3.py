@@ -1,32 +1,56 @@
 """Trained Stable-Baselines3 models as ``Policy`` objects, normalisation included.
 
 ``load_policy(path, env, agent)`` accepts a run directory written by ``python -m train``, a
-shipped model directory under ``models/`` (``config.yaml``, ``model.zip``, ``vecnormalize.pkl``)
+shipped model directory under ``models/`` (``config.yaml``, ``model.zip``, ``vecnormalize.npz``)
 or one model ``.zip`` inside such a directory (a checkpoint). The recorded config says the
 algorithm, the learner agent, the mode (``replace`` or ``residual``: the expert is then composed
-internally, on raw observations) and the action repeat. Mismatches with ``env``/``agent`` and
-unreadable files are ``ValueError`` at load time.
+internally, on raw observations), the action repeat and, for a replace model, the observation
+history (``env.history`` frames, stacked per decision as ``agents.imitation.history`` says;
+default 1). Mismatches with ``env``/``agent`` and unreadable files are ``ValueError`` at load
+time.
 
 Which model a directory means: ``best/`` (best on the validation seeds during training) if
 present, else the top-level ``model.zip`` (end of training), else the latest checkpoint.
+
+Nothing is unpickled by default, so a model folder from someone else cannot run code:
+
+- the network weights are the zip's ``policy.pth``, read with ``torch.load(weights_only=True)``
+  (SB3's own ``load`` would also cloudpickle-load the zip's ``data`` entry; it is never read);
+- the architecture: the layer widths are read from the weights' shapes and checked against the
+  ``net_arch`` that ``config.yaml`` records, the spaces come from ``env`` and the config (mode,
+  residual features); the activation is SB3's default (Tanh for PPO, ReLU for SAC/TD3), the only
+  one a training config can choose;
+- the observation statistics are ``vecnormalize.npz`` (``ckpt_vecnormalize_<n>_steps.npz`` for a
+  checkpoint), written by ``save_stats`` at every save. A config with ``normalize.obs: true``
+  and no statistics file is refused.
+
+``allow_pickle=True`` (or ``HETSWARM_ALLOW_PICKLE=1`` in the environment) restores SB3's own
+``load`` and the pickled ``vecnormalize.pkl``, with a warning: only for folders you trust
+(older runs without ``.npz`` files; ``tools/convert_models.py`` converts those once).
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import logging
+import os
 import pickle
 import re
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
-from agents.residual import HeldPolicy, ResidualPolicy
-from hetswarm_marl.wrappers.gate import GateParams, ThreatGate
-from hetswarm_marl.wrappers.residual import residual_observation_space
-from hetswarm_marl.wrappers.threat_view import ThreatView
+from agents.base import Policy
+from agents.imitation.history import FrameHistory, check_history, stacked_space
+from agents.residual.compose import HeldPolicy, ResidualPolicy, residual_observation_space
+from agents.residual.gate import GateParams, ThreatGate
+from agents.residual.threat_view import ThreatView
 
 log = logging.getLogger(__name__)
 
@@ -34,8 +58,45 @@ ALGOS = ("ppo", "sac", "td3")
 MODES = ("replace", "residual")
 CONFIG_NAME = "config.yaml"
 MODEL_NAME = "model.zip"
-STATS_NAME = "vecnormalize.pkl"
+STATS_NAME = "vecnormalize.npz"
+"""Observation statistics in a non-executable format (``save_stats`` / ``read_stats``)."""
+PICKLE_STATS_NAME = "vecnormalize.pkl"
+"""SB3's pickled ``VecNormalize``: read by ``--resume`` and the ``allow_pickle`` path only."""
+WEIGHTS_ENTRY = "policy.pth"
+ALLOW_PICKLE_ENV = "HETSWARM_ALLOW_PICKLE"
+MAX_WEIGHTS_BYTES = 1 << 30
+STATS_FORMAT = 1
 CKPT_RE = re.compile(r"ckpt_(\d+)_steps\.zip$")
+
+RESIDUAL_FEATURES = ("full", "threat")
+RESIDUAL_DEFAULTS: dict[str, Any] = {
+    "scale": 0.5,
+    "include_base_action": True,
+    "features": "full",
+    "gate": False,
+    "gate_min_speed": GateParams.min_speed,
+    "gate_max_distance": GateParams.max_distance,
+}
+"""What a run config's ``residual`` section means for a key it leaves out: the defaults of
+training's ``train.config.ResidualSection`` (a test holds them equal), so a config written by
+hand or before a key existed deploys the composition it trained with."""
+ENV_DEFAULTS: dict[str, int] = {"action_repeat": 4, "history": 1}
+"""The same for the ``env`` keys a deployed policy reads (``train.config.EnvSection``)."""
+
+STRUCTURAL_KWARGS = (
+    "use_sde",
+    "full_std",
+    "use_expln",
+    "squash_output",
+    "clip_mean",
+    "share_features_extractor",
+)
+"""``policy_kwargs`` (plain values) passed on to the rebuilt policy."""
+CHECKED_KWARGS = ("net_arch", "n_critics")
+"""``policy_kwargs`` read from the weights and checked against the config."""
+IGNORED_KWARGS = ("log_std_init", "ortho_init", "optimizer_kwargs", "normalize_images")
+"""``policy_kwargs`` that only shape the initial weights or training (overwritten by the
+loaded weights)."""
 
 
 def algo_class(name: str) -> type:
@@ -43,6 +104,18 @@ def algo_class(name: str) -> type:
     from stable_baselines3 import PPO, SAC, TD3
 
     classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
+    if name not in classes:
+        raise ValueError(f"unknown algorithm {name!r}; valid: {list(ALGOS)}")
+    return classes[name]
+
+
+def policy_class(name: str) -> type:
+    """The SB3 policy class that ``name``'s ``MlpPolicy`` means."""
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.sac.policies import SACPolicy
+    from stable_baselines3.td3.policies import TD3Policy
+
+    classes = {"ppo": ActorCriticPolicy, "sac": SACPolicy, "td3": TD3Policy}
     if name not in classes:
         raise ValueError(f"unknown algorithm {name!r}; valid: {list(ALGOS)}")
     return classes[name]
@@ -59,18 +132,91 @@ def expert_digest() -> str:
     return h.hexdigest()[:12]
 
 
-class SB3Policy(HeldPolicy):
-    """An SB3 model behind the ``Policy`` protocol; ``stats`` is a VecNormalize (or None)."""
+@dataclass(frozen=True, eq=False)
+class ObsStats:
+    """Observation normalisation of a trained model, as ``VecNormalize`` applies it."""
 
-    def __init__(self, model: Any, stats: Any = None, repeat: int = 1):
+    mean: np.ndarray
+    var: np.ndarray
+    clip_obs: float
+    epsilon: float
+    norm_obs: bool
+
+    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
+        if not self.norm_obs:
+            return obs
+        scaled = (obs - self.mean) / np.sqrt(self.var + self.epsilon)
+        return np.clip(scaled, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+
+def save_stats(vecnormalize: Any, path: Path) -> None:
+    """Write a ``VecNormalize``'s statistics to ``path`` (.npz of plain arrays), atomically."""
+    obs_rms, ret_rms = vecnormalize.obs_rms, vecnormalize.ret_rms
+    if isinstance(obs_rms, dict):
+        raise ValueError("dict observation spaces are not supported by save_stats")
+    arrays = {
+        "format": np.int64(STATS_FORMAT),
+        "norm_obs": np.bool_(vecnormalize.norm_obs),
+        "obs_mean": np.asarray(obs_rms.mean, np.float64),
+        "obs_var": np.asarray(obs_rms.var, np.float64),
+        "obs_count": np.float64(obs_rms.count),
+        "clip_obs": np.float64(vecnormalize.clip_obs),
+        "epsilon": np.float64(vecnormalize.epsilon),
+        "norm_reward": np.bool_(vecnormalize.norm_reward),
+        "clip_reward": np.float64(vecnormalize.clip_reward),
+        "gamma": np.float64(vecnormalize.gamma),
+        "ret_mean": np.asarray(ret_rms.mean, np.float64),
+        "ret_var": np.asarray(ret_rms.var, np.float64),
+        "ret_count": np.float64(ret_rms.count),
+    }
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("wb") as f:
+        np.savez(f, **arrays)
+    tmp.replace(path)
+
+
+def read_stats(path: Path) -> ObsStats:
+    """The observation statistics in ``path`` (written by ``save_stats``); ValueError if the
+    file is unreadable, holds objects, or its values are not finite and consistent."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            raw = {k: z[k] for k in ("norm_obs", "obs_mean", "obs_var", "clip_obs", "epsilon")}
+    except Exception as exc:  # zipfile, OSError, KeyError, object arrays (ValueError) alike
+        raise ValueError(f"cannot read normalisation statistics {path}: {exc}") from exc
+    mean, var = np.asarray(raw["obs_mean"], np.float64), np.asarray(raw["obs_var"], np.float64)
+    clip, eps = float(raw["clip_obs"]), float(raw["epsilon"])
+    if mean.ndim != 1 or var.shape != mean.shape:
+        raise ValueError(f"{path}: obs_mean {mean.shape} and obs_var {var.shape} must be (n,)")
+    if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(var)) and np.all(var >= 0)):
+        raise ValueError(f"{path}: obs_mean and obs_var must be finite, obs_var >= 0")
+    if not (np.isfinite(clip) and clip > 0 and np.isfinite(eps) and eps > 0):
+        raise ValueError(f"{path}: clip_obs and epsilon must be finite and > 0")
+    return ObsStats(mean, var, clip, eps, bool(raw["norm_obs"]))
+
+
+class SB3Policy(HeldPolicy):
+    """An SB3 model or policy network behind the ``Policy`` protocol; ``stats`` normalises
+    its observations (``ObsStats``, a ``VecNormalize`` while training, or None). With
+    ``history`` > 1 it decides on its last ``history`` decision observations, stacked as
+    ``agents.imitation.history`` describes (a model trained with ``env.history``)."""
+
+    def __init__(self, model: Any, stats: Any = None, repeat: int = 1, history: int = 1):
         super().__init__(repeat)
         self.model = model
         self.stats = stats
+        self.history = FrameHistory(history)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         if self.stats is None or not getattr(self.stats, "norm_obs", False):
             return obs
         return self.stats.normalize_obs(obs).astype(np.float32)
+
+    def decide(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """One decision on one observation (no hold, no state)."""
+        obs = self.normalize(np.asarray(observation, dtype=np.float32))
+        act, _ = self.model.predict(obs, deterministic=deterministic)
+        return np.clip(np.asarray(act, dtype=np.float32), -1.0, 1.0)
 
     def predict(
         self,
@@ -81,13 +227,13 @@ class SB3Policy(HeldPolicy):
     ) -> tuple[np.ndarray, Any]:
         obs = self._begin(observation, episode_start)
         if self._due():
-            act, _ = self.model.predict(self.normalize(obs), deterministic=deterministic)
-            self._held = np.clip(np.asarray(act, dtype=np.float32), -1.0, 1.0)
+            self._held = self.decide(self.history.push(obs), deterministic)
         self._tick()
         return self._held.copy(), state
 
     def reset(self) -> None:
         self._forget()
+        self.history.reset()
 
 
 def read_config(path: Path) -> dict[str, Any]:
@@ -113,13 +259,18 @@ def latest_checkpoint(run_dir: Path) -> Path | None:
     return max(found)[1] if found else None
 
 
-def stats_for(model_path: Path) -> Path | None:
-    """The VecNormalize statistics saved with ``model_path`` (checkpoint or model dir)."""
+def stats_path(model_path: Path, suffix: str = ".npz") -> Path:
+    """Where the statistics saved with ``model_path`` (checkpoint or model dir) belong."""
     m = CKPT_RE.search(model_path.name)
     if m:
-        cand = model_path.with_name(f"ckpt_vecnormalize_{m.group(1)}_steps.pkl")
-    else:
-        cand = model_path.with_name(STATS_NAME)
+        return model_path.with_name(f"ckpt_vecnormalize_{m.group(1)}_steps{suffix}")
+    return model_path.with_name(Path(STATS_NAME).stem + suffix)
+
+
+def stats_for(model_path: Path, suffix: str = ".npz") -> Path | None:
+    """The statistics file saved with ``model_path`` (``.npz``; ``.pkl`` for SB3's pickle),
+    or None."""
+    cand = stats_path(model_path, suffix)
     return cand if cand.is_file() else None
 
 
@@ -139,8 +290,165 @@ def resolve(path: str | Path) -> tuple[Path, Path]:
     raise ValueError(f"{path}: no model.zip, best/model.zip or checkpoint in this directory")
 
 
+# --- pickle-free loading --------------------------------------------------------------------
+
+
+def read_weights(algo: str, model_path: Path) -> dict[str, Any]:
+    """The policy's state dict from the zip's ``policy.pth`` (tensors only, never code)."""
+    import torch
+
+    try:
+        with zipfile.ZipFile(model_path) as z:
+            info = z.getinfo(WEIGHTS_ENTRY)
+            if info.file_size > MAX_WEIGHTS_BYTES:
+                raise ValueError(f"{WEIGHTS_ENTRY} is {info.file_size} bytes, over the limit")
+            raw = z.read(info)
+        state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
+    except Exception as exc:  # zipfile, KeyError, torch's refusal of non-tensor content
+        raise ValueError(f"cannot load {algo} model from {model_path}: {exc}") from exc
+    if not isinstance(state, dict) or not all(
+        isinstance(k, str) and isinstance(v, torch.Tensor) for k, v in state.items()
+    ):
+        raise ValueError(f"cannot load {algo} model from {model_path}: not a state dict")
+    bad = [k for k, v in state.items() if v.is_floating_point() and not torch.isfinite(v).all()]
+    if bad:
+        raise ValueError(f"{model_path}: non-finite weights in {bad[:3]}")
+    return state
+
+
+def _linears(state: dict[str, Any], prefix: str) -> list[tuple[int, int]]:
+    """(out, in) of the Linear layers ``<prefix>.<i>.weight`` of a Sequential, in order."""
+    pat = re.compile(rf"^{re.escape(prefix)}\.(\d+)\.weight$")
+    found = sorted(
+        (int(m.group(1)), tuple(v.shape)) for k, v in state.items() if (m := pat.match(k))
+    )
+    return [(s[0], s[1]) for _, s in found if len(s) == 2]
+
+
+def _linear(state: dict[str, Any], key: str) -> list[tuple[int, int]]:
+    shape = tuple(state[key].shape) if key in state else ()
+    return [(shape[0], shape[1])] if len(shape) == 2 else []
+
+
+def network_shape(algo: str, state: dict[str, Any]) -> dict[str, Any]:
+    """Observation size, action size, hidden widths (actor, critic) and critic count that the
+    weights of an SB3 ``MlpPolicy`` of ``algo`` imply; ValueError if they are not one."""
+    if algo == "ppo":
+        actor = _linears(state, "mlp_extractor.policy_net") + _linear(state, "action_net.weight")
+        critic = [o for o, _ in _linears(state, "mlp_extractor.value_net")]
+        n_critics = None
+    else:
+        head = _linear(state, "actor.mu.weight") if algo == "sac" else []
+        actor = _linears(state, "actor.latent_pi" if algo == "sac" else "actor.mu") + head
+        critic = [o for o, _ in _linears(state, "critic.qf0")][:-1]
+        n_critics = len({m.group(1) for k in state if (m := re.match(r"critic\.qf(\d+)\.", k))})
+    if not actor:
+        raise ValueError(f"the weights are not those of an SB3 {algo} MlpPolicy")
+    return {
+        "obs_dim": actor[0][1],
+        "act_dim": actor[-1][0],
+        "pi": [o for o, _ in actor[:-1]],
+        "critic": critic,
+        "n_critics": n_critics,
+    }
+
+
+def _arch_dict(algo: str, net_arch: Any) -> dict[str, list] | None:
+    """``net_arch`` (list or dict) in dict form: ``{pi, vf}`` (PPO) or ``{pi, qf}``; None if
+    it is neither."""
+    other = "vf" if algo == "ppo" else "qf"
+    if isinstance(net_arch, dict):
+        parts = {"pi": net_arch.get("pi", []), other: net_arch.get(other, [])}
+        return parts if all(isinstance(v, list) for v in parts.values()) else None
+    return {"pi": net_arch, other: net_arch} if isinstance(net_arch, list) else None
+
+
+def _checked(given: dict, algo: str, shape: dict[str, Any], where: Path) -> dict[str, Any]:
+    """``net_arch`` and ``n_critics`` as the weights have them; ValueError if the config
+    records others."""
+    other = "vf" if algo == "ppo" else "qf"
+    arch = {"pi": shape["pi"], other: shape["critic"]}
+    if "net_arch" in given and _arch_dict(algo, given["net_arch"]) != arch:
+        raise ValueError(
+            f"{where}: hyper.policy_kwargs.net_arch {given['net_arch']!r:.80} does not match "
+            f"the weights in {MODEL_NAME} ({arch})"
+        )
+    if "n_critics" in given and given["n_critics"] != shape["n_critics"]:
+        raise ValueError(
+            f"{where}: hyper.policy_kwargs.n_critics does not match the weights "
+            f"({shape['n_critics']} critics)"
+        )
+    out: dict[str, Any] = {"net_arch": arch["pi"] if arch["pi"] == arch[other] else arch}
+    if shape["n_critics"] is not None:
+        out["n_critics"] = shape["n_critics"]
+    return out
+
+
+def policy_kwargs(cfg: dict, algo: str, shape: dict[str, Any], where: Path) -> dict[str, Any]:
+    """Constructor arguments of the rebuilt policy: widths from the weights, checked against
+    the config's ``hyper.policy_kwargs``; keys that need code to rebuild are refused."""
+    hyper = cfg.get("hyper") or {}
+    given = hyper.get("policy_kwargs") or {}
+    if not isinstance(hyper, dict) or not isinstance(given, dict):
+        raise ValueError(f"{where}: hyper and hyper.policy_kwargs must be mappings")
+    out = _checked(given, algo, shape, where)
+    flags = {k: v for k, v in given.items() if k in STRUCTURAL_KWARGS}
+    if "use_sde" in hyper:
+        flags["use_sde"] = hyper["use_sde"]
+    for key, value in flags.items():
+        ok = isinstance(value, int | float) if key == "clip_mean" else isinstance(value, bool)
+        if not ok:
+            raise ValueError(f"{where}: hyper.policy_kwargs.{key} has a wrong type: {value!r:.40}")
+    unknown = sorted(set(given) - set(STRUCTURAL_KWARGS + CHECKED_KWARGS + IGNORED_KWARGS))
+    if unknown:
+        raise ValueError(
+            f"{where}: hyper.policy_kwargs {unknown} cannot be rebuilt without unpickling; "
+            f"load with allow_pickle=True ({ALLOW_PICKLE_ENV}=1) if you trust the folder"
+        )
+    if algo == "ppo":
+        flags["ortho_init"] = False  # the weights are overwritten anyway
+    return out | flags
+
+
+def build_network(
+    algo: str, state: dict[str, Any], obs_space: Any, act_space: Any, kwargs: dict, where: Path
+) -> Any:
+    """An SB3 policy of ``algo`` on these spaces with ``state`` loaded (strictly), eval mode."""
+    cls = policy_class(algo)
+    try:
+        policy = cls(obs_space, act_space, lambda _progress: 0.0, **kwargs)
+        policy.load_state_dict(state, strict=True)
+    except (RuntimeError, TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: the weights do not fit an SB3 {algo} policy: {exc}") from exc
+    policy.set_training_mode(False)
+    return policy
+
+
+def load_network(
+    model_path: Path, cfg: dict, obs_space: Any, act_space: Any, agent: str, cfg_path: Path
+) -> Any:
+    """The policy network saved in ``model_path``, rebuilt without unpickling anything."""
+    algo = cfg["algo"]
+    state = read_weights(algo, model_path)
+    try:
+        shape = network_shape(algo, state)
+    except ValueError as exc:
+        raise ValueError(f"cannot load {algo} model from {model_path}: {exc}") from exc
+    check_shapes((shape["obs_dim"],), (shape["act_dim"],), obs_space, act_space, agent, model_path)
+    kwargs = policy_kwargs(cfg, algo, shape, cfg_path)
+    return build_network(algo, state, obs_space, act_space, kwargs, model_path)
+
+
+# --- the opt-in pickle path -----------------------------------------------------------------
+
+
+def pickle_allowed(allow_pickle: bool) -> bool:
+    """True if asked in the call or with ``HETSWARM_ALLOW_PICKLE=1``."""
+    return bool(allow_pickle) or os.environ.get(ALLOW_PICKLE_ENV, "").strip() == "1"
+
+
 def load_model(algo: str, model_path: Path) -> Any:
-    """Load an SB3 model on CPU; a corrupt file is a ValueError naming it."""
+    """SB3's own ``load`` (unpickles the zip's ``data``); a corrupt file is a ValueError."""
     cls = algo_class(algo)
     try:
         return cls.load(str(model_path), device="cpu")
@@ -148,43 +456,129 @@ def load_model(algo: str, model_path: Path) -> Any:
         raise ValueError(f"cannot load {algo} model from {model_path}: {exc}") from exc
 
 
-def load_stats(stats_path: Path | None) -> Any:
-    """Unpickle VecNormalize statistics (without a venv), or None."""
-    if stats_path is None:
+def load_pickled_stats(path: Path | None) -> Any:
+    """Unpickle VecNormalize statistics (without a venv), or None. Runs the file's code."""
+    if path is None:
         return None
     try:
-        with stats_path.open("rb") as f:
+        with path.open("rb") as f:
             stats = pickle.load(f)
+        stats.training = False
     except Exception as exc:
-        raise ValueError(f"cannot read normalisation statistics {stats_path}: {exc}") from exc
-    stats.training = False
+        raise ValueError(f"cannot read normalisation statistics {path}: {exc}") from exc
     return stats
 
 
-def check_spaces(model: Any, stats: Any, env: Any, agent: str, cfg: dict, where: Path) -> None:
-    """Raise ValueError if the model cannot act for ``agent`` in ``env``."""
-    res = cfg.get("residual", {}) or {}
-    include = cfg["mode"] == "residual" and bool(res.get("include_base_action", False))
-    view = threat_view(env.obs_layout(agent), res) if cfg["mode"] == "residual" else None
-    want_obs = (
-        view.observation_space
-        if view is not None
-        else residual_observation_space(
-            env.observation_space(agent), env.action_space(agent), include
-        )
+def obs_stats_of(vecnormalize: Any) -> ObsStats:
+    """The observation part of a ``VecNormalize`` (live or unpickled)."""
+    rms = vecnormalize.obs_rms
+    return ObsStats(
+        np.asarray(rms.mean, np.float64),
+        np.asarray(rms.var, np.float64),
+        float(vecnormalize.clip_obs),
+        float(vecnormalize.epsilon),
+        bool(vecnormalize.norm_obs),
     )
-    want_act = env.action_space(agent).shape
-    got_obs, got_act = model.observation_space.shape, model.action_space.shape
-    if got_obs != want_obs.shape or got_act != want_act:
+
+
+# --- checks ---------------------------------------------------------------------------------
+
+
+def learner_spaces(env: Any, agent: str, cfg: dict) -> tuple[Any, Any]:
+    """(observation, action) spaces of the network acting for ``agent`` as ``cfg`` trained it."""
+    history = config_history(cfg)
+    if cfg["mode"] != "residual":
+        return stacked_space(env.observation_space(agent), history), env.action_space(agent)
+    if history != 1:
+        raise ValueError(f"env.history {history}: a history is supported for replace models only")
+    res = residual_settings(cfg)
+    view = threat_view(env.obs_layout(agent), res)
+    if view is not None:
+        return view.observation_space, env.action_space(agent)
+    obs_space = residual_observation_space(
+        env.observation_space(agent), env.action_space(agent), res["include_base_action"]
+    )
+    return obs_space, env.action_space(agent)
+
+
+def config_history(cfg: dict) -> int:
+    """The observation history (frames) a run config records: ``env.history``, default 1."""
+    return check_history(_env_section(cfg).get("history", ENV_DEFAULTS["history"]), "env.history")
+
+
+def config_repeat(cfg: Mapping[str, Any]) -> int:
+    """Env steps per decision a run config records: ``env.action_repeat`` (training's default
+    when left out)."""
+    repeat = _env_section(cfg).get("action_repeat", ENV_DEFAULTS["action_repeat"])
+    if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
+        raise ValueError(f"env.action_repeat must be an integer >= 1, got {repeat!r:.40}")
+    return repeat
+
+
+def _env_section(cfg: Mapping[str, Any]) -> Mapping[str, Any]:
+    env = cfg.get("env") or {}
+    if not isinstance(env, Mapping):
+        raise ValueError(f"env must be a mapping, got {type(env).__name__}")
+    return env
+
+
+def residual_settings(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """A run config's ``residual`` section with every key the composition reads, those left
+    out at ``RESIDUAL_DEFAULTS``; ValueError naming the key for a value of the wrong kind."""
+    res = cfg.get("residual") or {}
+    if not isinstance(res, Mapping):
+        raise ValueError(f"residual must be a mapping, got {type(res).__name__}")
+    out = {**RESIDUAL_DEFAULTS, **{k: v for k, v in res.items() if k in RESIDUAL_DEFAULTS}}
+    for key in ("include_base_action", "gate"):
+        if not isinstance(out[key], bool):
+            raise ValueError(f"residual.{key} must be true or false, got {out[key]!r:.40}")
+    if out["features"] not in RESIDUAL_FEATURES:
         raise ValueError(
-            f"{where}: model spaces (obs {got_obs}, action {got_act}) do not match {agent!r} in "
-            f"this env (obs {want_obs.shape}, action {want_act})"
+            f"residual.features {out['features']!r:.40} is not one of {list(RESIDUAL_FEATURES)}"
         )
-    mean = getattr(getattr(stats, "obs_rms", None), "mean", None)
-    if mean is not None and np.shape(mean) != want_obs.shape:
+    for key in ("scale", "gate_min_speed", "gate_max_distance"):
+        value = out[key]
+        if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+            raise ValueError(f"residual.{key} must be a finite number, got {value!r:.40}")
+        out[key] = float(value)
+    return out
+
+
+def check_shapes(
+    got_obs: tuple, got_act: tuple, obs_space: Any, act_space: Any, agent: str, where: Path
+) -> None:
+    """Raise ValueError if a network of these shapes cannot act for ``agent`` in this env."""
+    if tuple(got_obs) != obs_space.shape or tuple(got_act) != act_space.shape:
         raise ValueError(
-            f"{where}: normalisation statistics have shape {np.shape(mean)}, "
-            f"expected {want_obs.shape}"
+            f"{where}: model spaces (obs {tuple(got_obs)}, action {tuple(got_act)}) do not match "
+            f"{agent!r} in this env (obs {obs_space.shape}, action {act_space.shape})"
+        )
+
+
+def obs_normalised(cfg: dict) -> bool:
+    """Whether the run normalised observations (``normalize.obs``, default true)."""
+    return bool((cfg.get("normalize") or {}).get("obs", True))
+
+
+def check_stats(stats: Any, cfg: dict, obs_space: Any, where: Path) -> None:
+    """Refuse missing, disagreeing or misshapen statistics (``where``: the expected file)."""
+    if stats is None:
+        if obs_normalised(cfg):
+            raise ValueError(
+                f"{where.parent}: {CONFIG_NAME} says observations are normalised "
+                f"(normalize.obs: true) but there is no {where.name}; the model would act on "
+                "raw observations. Convert an older folder with tools/convert_models.py"
+            )
+        return
+    if bool(stats.norm_obs) != obs_normalised(cfg):
+        raise ValueError(
+            f"{where}: norm_obs {bool(stats.norm_obs)} disagrees with {CONFIG_NAME} "
+            f"(normalize.obs: {obs_normalised(cfg)})"
+        )
+    if np.shape(stats.mean) != obs_space.shape:
+        raise ValueError(
+            f"{where}: normalisation statistics have shape {np.shape(stats.mean)}, "
+            f"expected {obs_space.shape}"
         )
 
 
@@ -198,25 +592,79 @@ def check_config(cfg: dict, agent: str, where: Path) -> None:
         )
 
 
-def load_policy(path: str | Path, env: Any, agent: str) -> Any:
-    """A ``Policy`` for ``agent`` in ``env`` from a run/model directory or a model zip."""
+# --- loading --------------------------------------------------------------------------------
+
+
+def load_without_pickle(
+    model_path: Path, cfg_path: Path, cfg: dict, spaces: tuple, agent: str
+) -> tuple[Any, ObsStats | None, Path]:
+    """(policy network, statistics or None, statistics path) from plain tensors and arrays."""
+    model = load_network(model_path, cfg, *spaces, agent, cfg_path)
+    where = stats_path(model_path)
+    return model, read_stats(where) if where.is_file() else None, where
+
+
+def load_with_pickle(
+    model_path: Path, cfg: dict, spaces: tuple, agent: str
+) -> tuple[Any, ObsStats | None, Path]:
+    """(SB3 model, statistics or None, statistics path) with SB3's ``load`` and the pickle."""
+    log.warning(
+        "loading %s with pickle (allow_pickle / %s=1): this runs any code the model folder "
+        "contains; do this only for files you trust",
+        model_path,
+        ALLOW_PICKLE_ENV,
+    )
+    model = load_model(cfg["algo"], model_path)
+    got_obs, got_act = model.observation_space.shape, model.action_space.shape
+    check_shapes(got_obs, got_act, *spaces, agent, model_path)
+    pickled = load_pickled_stats(stats_for(model_path, ".pkl"))
+    stats = None if pickled is None else obs_stats_of(pickled)
+    return model, stats, stats_path(model_path, ".pkl")
+
+
+def load_policy(path: str | Path, env: Any, agent: str, allow_pickle: bool = False) -> Any:
+    """A ``Policy`` for ``agent`` in ``env`` from a run/model directory or a model zip.
+
+    Nothing is unpickled unless ``allow_pickle`` (or ``HETSWARM_ALLOW_PICKLE=1``) is set; see
+    the module docstring."""
     model_path, cfg_path = resolve(path)
     cfg = read_config(cfg_path)
     check_config(cfg, agent, cfg_path)
-    model = load_model(cfg["algo"], model_path)
-    stats = load_stats(stats_for(model_path))
-    check_spaces(model, stats, env, agent, cfg, model_path)
-    repeat = int((cfg.get("env") or {}).get("action_repeat", 1))
+    try:
+        spaces = learner_spaces(env, agent, cfg)
+        config_repeat(cfg)
+    except ValueError as exc:
+        raise ValueError(f"{cfg_path}: {exc}") from exc
+    if pickle_allowed(allow_pickle):
+        model, stats, where = load_with_pickle(model_path, cfg, spaces, agent)
+    else:
+        model, stats, where = load_without_pickle(model_path, cfg_path, cfg, spaces, agent)
+    check_stats(stats, cfg, spaces[0], where)
     log.info("loaded %s %s policy for %s from %s", cfg["algo"], cfg["mode"], agent, model_path)
+    if cfg["mode"] == "residual":
+        warn_if_expert_changed(cfg)
+    return policy_from_config(model, stats, env, agent, cfg)
+
+
+def policy_from_config(
+    model: Any, stats: Any, env: Any, agent: str, cfg: Mapping[str, Any]
+) -> Policy:
+    """The deployed policy of a network trained as the run config ``cfg`` records
+    (``config.yaml``, or ``TrainConfig.to_dict()`` while training): ``load_policy`` and
+    training-time validation both build their policy here. Replace: the network, deciding
+    every ``env.action_repeat`` steps on its last ``env.history`` observations; residual:
+    ``compose_residual`` over the expert of ``agent``. ``stats``: the observation statistics
+    (``ObsStats``, a live ``VecNormalize``, or None)."""
     if cfg["mode"] == "replace":
-        return SB3Policy(model, stats, repeat)
-    return residual_from(model, stats, env, agent, cfg)
-
-
-def residual_from(model: Any, stats: Any, env: Any, agent: str, cfg: dict) -> ResidualPolicy:
-    """Compose the expert of ``agent`` with a trained residual as recorded in ``cfg``."""
+        return SB3Policy(model, stats, config_repeat(cfg), config_history(cfg))
     from agents.expert import make_expert_team
 
+    base = make_expert_team(env)[agent]
+    return compose_residual(base, SB3Policy(model, stats), env.obs_layout(agent), cfg)
+
+
+def warn_if_expert_changed(cfg: Mapping[str, Any]) -> None:
+    """Log a warning when the expert's source differs from the one a residual trained on."""
     recorded = cfg.get("expert_digest")
     if recorded and recorded != expert_digest():
         log.warning(
@@ -224,39 +672,35 @@ def residual_from(model: Any, stats: Any, env: Any, agent: str, cfg: dict) -> Re
             recorded,
             expert_digest(),
         )
-    base = make_expert_team(env)[agent]
-    repeat = int((cfg.get("env") or {}).get("action_repeat", 1))
-    return compose_residual(
-        base, SB3Policy(model, stats), env.obs_layout(agent), cfg.get("residual") or {}, repeat
-    )
 
 
 def compose_residual(
-    base: Any, residual: Any, layout: Any, res: dict, repeat: int
+    base: Policy, residual: Policy, layout: Any, cfg: Mapping[str, Any]
 ) -> ResidualPolicy:
-    """``base`` + ``residual`` as a run's ``residual`` section (a dict) records it: scale,
-    expert action in the observation, threat gate and threat view."""
+    """``base`` + ``residual`` as the run config ``cfg`` records them: its ``residual`` section
+    (scale, expert action in the observation, threat gate, threat view; ``residual_settings``)
+    and ``env.action_repeat``. The one composition factory: training-time validation and
+    ``load_policy`` both come here with the same config, so keys a file leaves out mean what
+    they meant in training."""
+    res = residual_settings(cfg)
     gate = None
-    if res.get("gate"):
-        params = GateParams(
-            float(res.get("gate_min_speed", GateParams.min_speed)),
-            float(res.get("gate_max_distance", GateParams.max_distance)),
-        )
-        gate = ThreatGate(layout, params)
+    if res["gate"]:
+        gate = ThreatGate(layout, GateParams(res["gate_min_speed"], res["gate_max_distance"]))
     return ResidualPolicy(
         base,
         residual,
-        float(res.get("scale", 0.5)),
-        bool(res.get("include_base_action", False)),
-        repeat,
+        res["scale"],
+        res["include_base_action"],
+        config_repeat(cfg),
         gate,
         threat_view(layout, res),
     )
 
 
-def threat_view(layout: Any, res: dict) -> ThreatView | None:
-    """The residual's ``ThreatView`` when it was trained with ``features: threat``."""
-    if res.get("features", "full") != "threat":
+def threat_view(layout: Any, res: Mapping[str, Any]) -> ThreatView | None:
+    """The residual's ``ThreatView`` when it was trained with ``features: threat`` (``res``: a
+    residual section; keys left out at ``RESIDUAL_DEFAULTS``)."""
+    if res.get("features", RESIDUAL_DEFAULTS["features"]) != "threat":
         return None
-    speed = float(res.get("gate_min_speed", GateParams.min_speed))
+    speed = float(res.get("gate_min_speed", RESIDUAL_DEFAULTS["gate_min_speed"]))
     return ThreatView(layout, min_speed=speed)

@@ -11,7 +11,7 @@ from typing import Any
 
 from eval.config import RunConfig
 from eval.runner import run
-from eval.store import open_run, sort_records
+from eval.store import RunLock, make_out_dir, open_run, sort_records
 from eval.summary import markdown, summary_rows
 from eval.tasks import EpisodeTask, build_tasks
 
@@ -37,22 +37,46 @@ def write_summary(out: Path, rows: list[dict], title: str = "Evaluation summary"
 
 
 def execute_run(cfg: RunConfig, tasks: list[EpisodeTask] | None = None) -> RunOutcome:
-    """Run (or resume) ``cfg`` into ``cfg.out`` and write its summary, figures and video."""
+    """Run (or resume) ``cfg`` into ``cfg.out`` and write its summary, then figures and video.
+
+    The run holds ``cfg.out``'s lock throughout (``RunLocked`` if another run holds it). The
+    summary is written before any picture, and a picture that fails is logged, never raised.
+    """
     out = Path(cfg.out)
     tasks = build_tasks(cfg) if tasks is None else tasks
-    open_run(out, cfg.identity())
-    t0 = time.perf_counter()
-    ran, records = run(cfg, tasks, out)
-    elapsed = time.perf_counter() - t0
-    records = sort_records(records)
-    rows = summary_rows(records)
-    files = write_summary(out, rows)
-    if cfg.figures:
-        from eval.plots import write_figures
-
-        files += write_figures(out, tasks, records, rows, cfg.max_trajectory_figures)
-    if cfg.video and tasks:
-        from eval.video import write_gif
-
-        files.append(write_gif(tasks[0], out / "episode.gif", cfg.n_drones, cfg.n_rovers))
+    identity = cfg.identity()
+    make_out_dir(out)
+    with RunLock(out):
+        open_run(out, identity)
+        t0 = time.perf_counter()
+        ran, records = run(cfg, tasks, out)
+        elapsed = time.perf_counter() - t0
+        records = sort_records(records)
+        rows = summary_rows(records)
+        files = write_summary(out, rows)
+        files += write_pictures(cfg, out, tasks, records, rows)
     return RunOutcome(out, records, rows, ran, elapsed, tuple(files))
+
+
+def write_pictures(
+    cfg: RunConfig, out: Path, tasks: list[EpisodeTask], records: list[dict], rows: list[dict]
+) -> list[Path]:
+    """Figures and video as configured; each failure is logged with its name and skipped."""
+    files: list[Path] = []
+    if cfg.figures:
+        try:
+            from eval.plots import write_figures
+
+            files += write_figures(out, tasks, records, rows, cfg.max_trajectory_figures)
+        except Exception as exc:  # figures are optional: never lose the run over them
+            log.warning("figures not written: %s: %s", type(exc).__name__, exc)
+            log.debug("figures traceback", exc_info=True)
+    if cfg.video and tasks:
+        try:
+            from eval.video import write_gif
+
+            files.append(write_gif(tasks[0], out / "episode.gif", cfg.n_drones, cfg.n_rovers))
+        except Exception as exc:  # as for figures
+            log.warning("video episode.gif not written: %s: %s", type(exc).__name__, exc)
+            log.debug("video traceback", exc_info=True)
+    return files

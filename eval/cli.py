@@ -3,12 +3,17 @@
 python -m eval                                   # expert on the default suite
 python -m eval --suite failure --policy rover_0=zero --episodes 10 --workers 2
 python -m eval --scenario my_field.yaml --policy drone_0=cbs --policy rover_0=cbs
+python -m eval --suite paper-static --policy drone_0=cbs:paper --policy rover_0=expert:paper
+python -m eval --list-policies                   # SPEC grammar, profiles, parameter names
 python -m eval paper                             # the paper's experiments + paper_report.md
+python -m eval compare RUN_A RUN_B               # paired difference of two runs' episodes
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import json
 import logging
 import re
 import sys
@@ -17,12 +22,24 @@ from pathlib import Path
 
 from eval.app import RunOutcome, execute_run
 from eval.config import BACKENDS, DEFAULT_SUITE, RunConfig, default_workers
-from eval.policies import PolicyError, parse_assignments, preflight, valid_specs_text
+from eval.fingerprint import DigestError
+from eval.policies import (
+    PolicyError,
+    parse_assignments,
+    policy_parameters_text,
+    preflight,
+    valid_specs_text,
+)
 from eval.runner import BackendError
-from eval.store import RunMismatch
-from eval.summary import overview_table
+from eval.store import EPISODES, RunMismatch, check_out_dir, record_problem, sort_records
+from eval.summary import overview_table, paired_markdown, paired_rows
 from eval.tasks import build_tasks
+from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.scenarios.suites import suite_names
+
+MAX_EPISODES = 100_000
+"""Episodes per suite (a bound, so that a typo cannot build millions of tasks)."""
+MAX_WORKERS = 256
 
 
 def agent_ids(n_drones: int, n_rovers: int) -> list[str]:
@@ -51,7 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m eval",
         description="Evaluate policies on HetSwarm scenario suites. "
-        "'python -m eval paper' runs the paper's experiments (see 'python -m eval paper -h').",
+        "'python -m eval paper' runs the paper's experiments (see 'python -m eval paper -h'); "
+        "'python -m eval compare DIR_A DIR_B' pairs two runs' episodes.",
     )
     p.add_argument(
         "--suite",
@@ -75,6 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="AGENT=SPEC",
         help=f"policy of an agent (default expert); SPEC: {valid_specs_text()}",
+    )
+    p.add_argument(
+        "--list-policies",
+        action="store_true",
+        help="list the policy SPEC grammar, the expert and cbs profiles and their parameter "
+        "names, then exit",
     )
     p.add_argument("--drones", type=int, default=1, help="number of drones (default 1)")
     p.add_argument("--rovers", type=int, default=1, help="number of rovers (default 1)")
@@ -105,13 +129,48 @@ def run_name(
     return "_".join(parts) + f"_n{episodes or 'all'}_s{seed}"
 
 
+def check_common(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    """Reject bad values of the options shared with ``paper`` (before anything is created)."""
+    if args.seed < 0:
+        parser.error(f"argument --seed: must be >= 0, got {args.seed}")
+    if not 1 <= args.workers <= MAX_WORKERS:
+        parser.error(f"argument --workers: must lie in [1, {MAX_WORKERS}], got {args.workers}")
+    if args.address is not None and args.backend != "ray":
+        parser.error("argument --address: only with --backend ray")
+    if args.backend == "ray" and importlib.util.find_spec("ray") is None:
+        parser.error(
+            "argument --backend: ray is not installed; pip install 'ray[default]' "
+            "(the project's [ray] extra)"
+        )
+
+
+def check_out(out: Path, parser: argparse.ArgumentParser) -> None:
+    try:
+        check_out_dir(out)
+    except ValueError as exc:
+        parser.error(f"argument --out: {exc}")
+
+
+def check_team(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    """Team sizes, checked by the env's own config (one source of truth for the limits)."""
+    for flag, field, value in (
+        ("--drones", "n_drones", args.drones),
+        ("--rovers", "n_rovers", args.rovers),
+    ):
+        try:
+            EnvConfig(**{field: value})
+        except (ValueError, TypeError) as exc:
+            parser.error(f"argument {flag}: {exc}")
+
+
 def config_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunConfig:
-    if args.drones < 1 or args.rovers < 1:
-        parser.error("--drones and --rovers must be >= 1")
-    if args.episodes is not None and args.episodes < 1:
-        parser.error("--episodes must be >= 1")
-    if args.workers < 1:
-        parser.error("--workers must be >= 1")
+    """The run's config; every argument is checked here, before anything is created."""
+    check_common(args, parser)
+    check_team(args, parser)
+    if args.episodes is not None and not 1 <= args.episodes <= MAX_EPISODES:
+        parser.error(f"argument --episodes: must lie in [1, {MAX_EPISODES}], got {args.episodes}")
+    if args.trajectory_figures < 0:
+        parser.error(f"argument --trajectory-figures: must be >= 0, got {args.trajectory_figures}")
     agents = agent_ids(args.drones, args.rovers)
     try:
         assignment = parse_assignments(args.policy, agents)
@@ -122,6 +181,7 @@ def config_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) 
     out = args.out or Path("runs/eval") / run_name(
         suites, files, assignment, args.episodes, args.seed
     )
+    check_out(out, parser)
     return RunConfig(
         suites=suites,
         scenario_files=files,
@@ -176,6 +236,9 @@ def run_command(argv: Sequence[str]) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     setup_logging(args.verbose)
+    if args.list_policies:
+        print(policy_parameters_text())
+        return 0
     cfg = config_from_args(args, parser)
     try:
         tasks = build_tasks(cfg)
@@ -187,9 +250,66 @@ def run_command(argv: Sequence[str]) -> int:
         parser.error(str(exc))
     try:
         outcome = execute_run(cfg, tasks)
-    except (RunMismatch, BackendError, PolicyError) as exc:
+    except (RunMismatch, BackendError, PolicyError, DigestError) as exc:
         parser.error(str(exc))
     print(report(outcome))
+    return 0
+
+
+def read_run(run: Path, parser: argparse.ArgumentParser) -> list[dict]:
+    """The finished records of one run directory, read only (an unfinished last line, as in a
+    run still writing, is left out, never repaired); ``parser.error`` naming the directory if
+    it holds no records, damaged ones, or those of several policy assignments."""
+    path = run / EPISODES
+    if not path.is_file():
+        parser.error(f"{run}: no {EPISODES}; give the output directory of a python -m eval run")
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        parser.error(f"{path}: cannot be read ({exc})")
+    records: dict[str, dict] = {}
+    for n, line in enumerate(lines, start=1):
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:
+            rec = None
+        problem = "not JSON" if rec is None else record_problem(rec)
+        if problem:
+            if n == len(lines):
+                continue  # an episode still being written
+            parser.error(f"{path}: line {n} is {problem}; the file is damaged")
+        if records.setdefault(rec["key"], rec) != rec:
+            parser.error(f"{path}: line {n} is another record of episode {rec['key'][:200]!r}")
+    assignments = sorted({r["policies"] for r in records.values()})
+    if not assignments:
+        parser.error(f"{path}: no finished episodes")
+    if len(assignments) > 1:
+        parser.error(f"{path}: records of {len(assignments)} policy assignments; one expected")
+    return sort_records(list(records.values()))
+
+
+def compare_command(argv: Sequence[str]) -> int:
+    """``python -m eval compare DIR_A DIR_B``: the paired difference A - B of two runs."""
+    parser = argparse.ArgumentParser(
+        prog="python -m eval compare",
+        description="Pair the episodes two python -m eval runs share (same suite, index, "
+        "scenario and seed: run both with the same --suite/--scenario, --episodes and --seed) "
+        "and print the success difference A - B with its paired 95% interval, per suite and "
+        "group, and the same for the episode metrics.",
+    )
+    parser.add_argument("run_a", type=Path, metavar="DIR_A", help="run directory of policy A")
+    parser.add_argument("run_b", type=Path, metavar="DIR_B", help="run directory of policy B")
+    args = parser.parse_args(argv)
+    a, b = read_run(args.run_a, parser), read_run(args.run_b, parser)
+    rows = paired_rows(a, b)
+    if not rows:
+        parser.error(
+            f"{args.run_a} and {args.run_b} share no episodes (same suite, index, scenario and "
+            "seed); run both with the same --suite/--scenario, --episodes and --seed"
+        )
+    label_a = f"{args.run_a} ({a[0]['policies']})"
+    label_b = f"{args.run_b} ({b[0]['policies']})"
+    print(paired_markdown(rows, label_a, label_b))
     return 0
 
 
@@ -199,4 +319,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         from eval.paper import paper_command
 
         return paper_command(argv[1:])
+    if argv[:1] == ["compare"]:
+        return compare_command(argv[1:])
     return run_command(argv)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import hashlib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from eval.fingerprint import file_digest, model_digest
 
 DEFAULT_SUITE = "paper-dynamic"
 CUSTOM_SUITE = "custom"
@@ -52,14 +53,22 @@ class RunConfig:
             raise ValueError(f"episodes must be >= 1, got {self.episodes}")
         if not self.suites and not self.scenario_files:
             raise ValueError("nothing to run: give a suite or scenario files")
+        if self.max_trajectory_figures < 0:
+            raise ValueError(
+                f"max_trajectory_figures must be >= 0, got {self.max_trajectory_figures}"
+            )
+        if self.address is not None and self.backend != "ray":
+            raise ValueError(f"address is for the ray backend, not {self.backend!r}")
 
     @property
     def assignment(self) -> dict[str, str]:
         return dict(self.policies)
 
     def identity(self) -> dict[str, object]:
-        """Everything that changes the episode records (not workers, backend or outputs)."""
-        return {
+        """Everything that changes the episode records (not workers, backend or outputs): the
+        arguments, the scenario files' contents and the contents of every model folder behind a
+        path SPEC (``models``, present only when a policy is a path)."""
+        identity: dict[str, object] = {
             "format": 1,
             "suites": list(self.suites),
             "scenario_files": [_file_id(f) for f in self.scenario_files],
@@ -69,11 +78,22 @@ class RunConfig:
             "n_drones": self.n_drones,
             "n_rovers": self.n_rovers,
         }
+        models = self.model_digests()
+        if models:
+            identity["models"] = models
+        return identity
+
+    def model_digests(self) -> dict[str, str]:
+        """{SPEC: content digest} of the policies that are paths (the run's own output folder,
+        should it lie inside a model folder, is left out)."""
+        from eval.policies import is_path_spec
+
+        specs = dict.fromkeys(s for _, s in self.policies if is_path_spec(s))
+        return {s: model_digest(s, exclude=(self.out,)) for s in specs}
 
 
 def _file_id(name: str) -> str:
     path = Path(name)
     if not path.is_file():
         return name  # a builtin scenario name
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-    return f"{path.name}#{digest}"
+    return f"{path.name}#{file_digest(path)}"

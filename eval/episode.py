@@ -7,47 +7,105 @@ import json
 import logging
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from agents.base import Policy
 from eval.policies import build_team, no_plan_errors
 from eval.tasks import EpisodeTask
-from hetswarm_marl.metrics import Trajectory, episode_metrics
+from hetswarm_marl.envs.infos import collision_kind_name, termination_reason_name
+from hetswarm_marl.metrics import (
+    Footprint,
+    Trajectory,
+    drone_footprint,
+    episode_metrics,
+    rover_footprint,
+)
 from hetswarm_marl.scenarios.loader import scenario_from_dict, scenario_to_dict
 from hetswarm_marl.scenarios.spec import ScenarioSpec
 
 log = logging.getLogger(__name__)
 
-PLAN_ATTR = "planned_position"
-"""Optional policy attribute: the (x, y) the policy planned for its agent at the last step."""
+DIAGNOSTICS_ATTR = "diagnostics"
+"""Optional policy attribute: a dict of floats describing the last single-observation predict
+(the expert's ``planned_x``/``planned_y``, ``link_state``, ...), recorded per step."""
+PLAN_KEYS = ("planned_x", "planned_y")
+"""Diagnostics that give the position the policy planned for its agent."""
+HEADING_FIELD = "heading"
+"""Observation field (cos, sin of the yaw) whose value gives an agent's recorded heading."""
+
+
+def footprints_of(env: Any) -> dict[str, Footprint]:
+    """Every agent's collision footprint, from the env's vehicle parameters."""
+    rover, drone = rover_footprint(env.config.rover), drone_footprint(env.config.drone)
+    return {a: drone if a.startswith("drone") else rover for a in env.possible_agents}
 
 
 class Recorder:
-    """Per-step positions, contact labels and planned positions of every agent."""
+    """Per-sample positions, headings, contact labels and policy diagnostics of every agent
+    (the env's numeric infos decoded: contact labels are names such as ``"tall"``, or None).
 
-    def __init__(self, agents: list[str], team: dict[str, Any]):
+    Sample ``k`` is the state after step ``k`` (0: the reset); the diagnostics of sample ``k``
+    come from the predict on its observation, so the last sample has none (NaN)."""
+
+    def __init__(
+        self, agents: list[str], team: dict[str, Any], layouts: dict[str, Any] | None = None
+    ):
         self.agents = agents
         self.times: list[float] = []
         self.pos: dict[str, list] = {a: [] for a in agents}
         self.hits: dict[str, list] = {a: [] for a in agents}
-        self.planners = {a: p for a, p in team.items() if hasattr(p, PLAN_ATTR)}
-        self.plans: dict[str, list] = {a: [] for a in self.planners}
+        self.heading_at = {
+            a: lay.slices[HEADING_FIELD].start
+            for a, lay in (layouts or {}).items()
+            if HEADING_FIELD in lay.slices
+        }
+        self.yaw: dict[str, list] = {a: [] for a in self.heading_at}
+        self.reporters = {a: p for a, p in team.items() if hasattr(p, DIAGNOSTICS_ATTR)}
+        self.diag: dict[str, list[dict[str, float]]] = {a: [] for a in self.reporters}
 
-    def add(self, infos: dict[str, dict]) -> None:
+    def add(self, infos: dict[str, dict], obs: dict[str, np.ndarray] | None = None) -> None:
+        """Record the sample after a step (or the reset) from its infos and observations."""
         self.times.append(float(infos[self.agents[0]]["t"]))
         for a in self.agents:
             self.pos[a].append(np.asarray(infos[a]["position"], float))
-            self.hits[a].append(infos[a]["collided_with"])
-        for a, policy in self.planners.items():
-            plan = getattr(policy, PLAN_ATTR, None)
-            self.plans[a].append((math.nan, math.nan) if plan is None else tuple(plan)[:2])
+            self.hits[a].append(collision_kind_name(infos[a]["collided_with"]))
+        for a, start in self.heading_at.items():
+            o = None if obs is None else obs.get(a)
+            yaw = math.nan if o is None else math.atan2(float(o[start + 1]), float(o[start]))
+            self.yaw[a].append(yaw)
+
+    def add_diagnostics(self) -> None:
+        """Record the policies' diagnostics of the current sample (call after the predicts)."""
+        k = len(self.times) - 1
+        for a, policy in self.reporters.items():
+            values = diagnostics_of(a, getattr(policy, DIAGNOSTICS_ATTR))
+            rows = self.diag[a]
+            rows.extend({} for _ in range(k - len(rows)))
+            rows.append(values)
+
+    def diagnostics(self) -> dict[str, dict[str, np.ndarray]]:
+        """agent -> name -> (T,) values (NaN where the policy reported none)."""
+        out: dict[str, dict[str, np.ndarray]] = {}
+        n = len(self.times)
+        for a, rows in self.diag.items():
+            names = list(dict.fromkeys(k for row in rows for k in row))
+            arrays = {k: np.full(n, np.nan) for k in names}
+            for i, row in enumerate(rows[:n]):
+                for k, v in row.items():
+                    arrays[k][i] = v
+            if arrays:
+                out[a] = arrays
+        return out
 
     def trajectory(self, env: Any, reason: str | None) -> Trajectory:
         spec = env.scenario
         goals = [g.goal for g in spec.drones] + [g.goal for g in spec.rovers]
+        diagnostics = self.diagnostics()
         return Trajectory(
             times=np.asarray(self.times),
             positions={a: np.asarray(self.pos[a]) for a in self.agents},
@@ -55,34 +113,98 @@ class Recorder:
             leaders={a: env.leader_of(a) for a in self.agents if a.startswith("rover")},
             collided_with=self.hits,
             termination_reason=reason,
-            planned={a: np.asarray(v, float) for a, v in self.plans.items()},
+            planned=planned_from(diagnostics),
             goals=dict(zip(env.possible_agents, goals, strict=True)),
             goal_tolerance_m=spec.goal_tolerance_m,
+            headings={a: np.asarray(v, float) for a, v in self.yaw.items()},
+            diagnostics=diagnostics,
+            footprints=footprints_of(env),
         )
 
 
-def play(env: Any, task: EpisodeTask, frame_hook=None) -> tuple[Trajectory | None, str | None]:
-    """Run the episode; returns its trajectory and termination reason (``None`` trajectory and
-    ``"no_plan"`` when the policy found no plan for the scenario)."""
+def diagnostics_of(agent: str, values: Any) -> dict[str, float]:
+    """A policy's diagnostics as {name: float}; ``TypeError`` naming the agent otherwise."""
+    if values is None:
+        return {}
+    if not isinstance(values, Mapping):
+        raise TypeError(
+            f"{agent}: policy.diagnostics must be a dict of floats, got {type(values).__name__}"
+        )
+    out = {}
+    for k, v in values.items():
+        try:
+            out[str(k)] = float(v)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"{agent}: policy.diagnostics[{k!r}] must be a number, got {v!r:.80}"
+            ) from None
+    return out
+
+
+def planned_from(diagnostics: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """agent -> (T, 2) planned positions, for the agents whose diagnostics give them."""
+    return {
+        a: np.column_stack([d[k] for k in PLAN_KEYS])
+        for a, d in diagnostics.items()
+        if all(k in d for k in PLAN_KEYS)
+    }
+
+
+class Playout(NamedTuple):
+    """What ``play`` returns: the trajectory (None when the policy found no plan), the
+    termination reason and the team return (the env's rewards summed over agents and steps)."""
+
+    trajectory: Trajectory | None
+    reason: str | None
+    team_return: float
+
+
+def team_for(
+    env: Any, task: EpisodeTask, given: Mapping[str, Policy] | None = None
+) -> dict[str, Policy]:
+    """The episode's team (call after ``env.reset``): each agent's SPEC built by
+    ``eval.policies.build_team``, except the agents in ``given``, whose policy objects stand in
+    (e.g. a model being trained: it has no path yet). ``given`` policies are reset with the
+    others at the start of the episode, never rebuilt."""
+    given = given or {}
+    unknown = sorted(set(given) - {a for a, _ in task.policies})
+    if unknown:
+        raise ValueError(f"given policies for {unknown}: not agents of the task")
+    # a given agent's SPEC is not built (a placeholder keeps the others' random seeds)
+    specs = {a: ("zero" if a in given else s) for a, s in task.policies}
+    return build_team(env, specs, env.scenario, task.seed) | dict(given)
+
+
+def play(
+    env: Any,
+    task: EpisodeTask,
+    frame_hook=None,
+    given: Mapping[str, Policy] | None = None,
+) -> Playout:
+    """Run the episode (``given``: see ``team_for``); the trajectory is None and the reason
+    ``"no_plan"`` when the policy found no plan for the scenario."""
     obs, infos = env.reset(seed=task.seed, options={"scenario": task.scenario})
     try:
-        team = build_team(env, dict(task.policies), env.scenario, task.seed)
+        team = team_for(env, task, given)
     except no_plan_errors() as exc:
         log.warning("%s: no plan (%s)", task.key, exc)
-        return None, "no_plan"
+        return Playout(None, "no_plan", 0.0)
     for policy in team.values():
         policy.reset()
-    rec = Recorder(list(env.possible_agents), team)
-    rec.add(infos)
-    reason = None
+    agents = list(env.possible_agents)
+    rec = Recorder(agents, team, {a: env.obs_layout(a) for a in agents})
+    rec.add(infos, obs)
+    reason, total = None, 0.0
     while env.agents:
         actions = {a: team[a].predict(obs[a], deterministic=True)[0] for a in env.agents}
-        obs, _, _, _, infos = env.step(actions)
-        rec.add(infos)
-        reason = infos[rec.agents[0]]["termination_reason"]
+        rec.add_diagnostics()
+        obs, rewards, _, _, infos = env.step(actions)
+        total += float(sum(rewards.values()))
+        rec.add(infos, obs)
+        reason = termination_reason_name(infos[rec.agents[0]]["termination_reason"])
         if frame_hook is not None:
             frame_hook(env)
-    return rec.trajectory(env, reason), reason
+    return Playout(rec.trajectory(env, reason), reason, total)
 
 
 def base_record(task: EpisodeTask) -> dict[str, Any]:
@@ -109,14 +231,22 @@ class EpisodeResult:
     trajectory: bytes | None
 
 
-def run_task(env: Any, task: EpisodeTask) -> EpisodeResult:
-    """Play ``task`` on ``env`` and measure it."""
-    traj, reason = play(env, task)
+def run_task(
+    env: Any,
+    task: EpisodeTask,
+    given: Mapping[str, Policy] | None = None,
+    keep_trajectory: bool = True,
+) -> EpisodeResult:
+    """Play ``task`` on ``env`` and measure it (``given``: see ``team_for``). Without
+    ``keep_trajectory`` the record names no trajectory file and none is encoded."""
+    traj, reason, team_return = play(env, task, given=given)
     record = base_record(task)
     if traj is None:
-        record |= {"success": False, "termination_reason": reason, "steps": 0}
+        record |= {"success": False, "termination_reason": reason, "steps": 0, "team_return": 0.0}
         return EpisodeResult(record, None)
-    record |= {"steps": len(traj.times) - 1, **episode_metrics(traj)}
+    record |= {"steps": len(traj.times) - 1, "team_return": team_return, **episode_metrics(traj)}
+    if not keep_trajectory:
+        return EpisodeResult({k: _plain(v) for k, v in record.items()}, None)
     record["trajectory"] = (Path("trajectories") / task.trajectory_name).as_posix()
     data = trajectory_bytes(traj, env.scenario)
     return EpisodeResult({k: _plain(v) for k, v in record.items()}, data)
@@ -132,8 +262,14 @@ def trajectory_bytes(traj: Trajectory, scenario: ScenarioSpec) -> bytes:
     for a, p in traj.positions.items():
         arrays[f"pos__{a}"] = p
         arrays[f"hit__{a}"] = np.array([h or "" for h in traj.collided_with[a]])
-    for a, p in traj.planned.items():
-        arrays[f"plan__{a}"] = p
+    for a, yaw in traj.headings.items():
+        arrays[f"yaw__{a}"] = yaw
+    for a, values in traj.diagnostics.items():
+        for name, v in values.items():
+            arrays[f"diag__{a}__{name}"] = v
+    if traj.footprints:
+        shapes = {a: f.to_dict() for a, f in traj.footprints.items()}
+        arrays["footprints"] = np.array(json.dumps(shapes))
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
     return buf.getvalue()
@@ -151,11 +287,19 @@ def save_result(result: EpisodeResult, out_dir: Path) -> None:
 
 
 def load_trajectory(path: Path) -> tuple[Trajectory, ScenarioSpec]:
-    """Read a saved trajectory and its scenario."""
+    """Read a saved trajectory and its scenario (files from before headings, diagnostics and
+    footprints were recorded load without them)."""
     with np.load(path) as z:
         spec = scenario_from_dict(json.loads(str(z["scenario"])))
         agents = [k[5:] for k in z.files if k.startswith("pos__")]
         goals = [g.goal for g in spec.drones] + [g.goal for g in spec.rovers]
+        diagnostics: dict[str, dict[str, np.ndarray]] = {}
+        for k in z.files:
+            if k.startswith("diag__"):
+                agent, _, name = k[6:].partition("__")
+                diagnostics.setdefault(agent, {})[name] = z[k]
+        planned = {k[6:]: z[k] for k in z.files if k.startswith("plan__")}
+        shapes = json.loads(str(z["footprints"])) if "footprints" in z.files else {}
         traj = Trajectory(
             times=z["times"],
             positions={a: z[f"pos__{a}"] for a in agents},
@@ -163,9 +307,12 @@ def load_trajectory(path: Path) -> tuple[Trajectory, ScenarioSpec]:
             leaders=default_leaders(agents),
             collided_with={a: [h or None for h in z[f"hit__{a}"].tolist()] for a in agents},
             termination_reason=str(z["reason"]) or None,
-            planned={k[6:]: z[k] for k in z.files if k.startswith("plan__")},
+            planned=planned | planned_from(diagnostics),
             goals=dict(zip(agents, goals, strict=False)),  # saved in possible_agents order
             goal_tolerance_m=spec.goal_tolerance_m,
+            headings={k[5:]: z[k] for k in z.files if k.startswith("yaw__")},
+            diagnostics=diagnostics,
+            footprints={a: Footprint.from_dict(d) for a, d in shapes.items()},
         )
     return traj, spec
 

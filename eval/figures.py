@@ -1,9 +1,10 @@
 """Figures in the paper's style. Each function returns a ``matplotlib.figure.Figure`` (no
 pyplot state; Agg canvas); the CLI saves them.
 
-Top-down trajectories: drone solid black, rover dashed blue, drone-rover links red dashed every
-``link_every`` samples, tall obstacles black, low ones green, safety regions as light circles,
-moving obstacles' paths dashed purple.
+Top-down trajectories: drone solid black, rover dashed blue, the rover's planned path (when its
+policy reported one) dotted cyan, drone-rover links red dashed every ``link_every`` samples, tall
+obstacles black, low ones green, safety regions as light circles, moving obstacles' paths dashed
+purple.
 """
 
 from __future__ import annotations
@@ -15,7 +16,14 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
-from hetswarm_marl.metrics import Trajectory, speeds
+from hetswarm_marl.metrics import (
+    NEAR_LOW_M,
+    NEAR_TALL_M,
+    Trajectory,
+    clearance_series,
+    obstacles_avoided_by,
+    speeds,
+)
 from hetswarm_marl.scenarios.spec import ObstacleSpec, ScenarioSpec
 
 
@@ -32,6 +40,7 @@ class PlotStyle:
     tall_safety_color: str = "0.85"
     low_safety_color: str = "#c9f2c9"
     path_color: str = "purple"
+    plan_color: str = "tab:cyan"
     tall_safety_m: float = 0.45
     low_safety_m: float = 0.65
     link_every: int = 48
@@ -86,6 +95,17 @@ def trajectory_figure(
             zorder=4,
         )
         ax.plot(*pos[0, :2], marker="o", color="0.4", ms=5, zorder=5)
+    for agent, plan in traj.planned.items():
+        if not agent.startswith("drone"):
+            ax.plot(
+                plan[:, 0],
+                plan[:, 1],
+                ls=":",
+                lw=1.0,
+                color=style.plan_color,
+                label=f"{agent} planned",
+                zorder=4,
+            )
     for rover, leader in traj.leaders.items():
         r, d = traj.positions[rover], traj.positions[leader]
         for k in range(0, len(r), max(1, style.link_every)):
@@ -112,18 +132,46 @@ def trajectory_figure(
     return fig
 
 
+def _near_spans(t: np.ndarray, near: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end) times of the runs of consecutive true samples of ``near``."""
+    spans, start = [], None
+    for k, flag in enumerate(near):
+        if flag and start is None:
+            start = k
+        if not flag and start is not None:
+            spans.append((float(t[start]), float(t[k - 1])))
+            start = None
+    if start is not None:
+        spans.append((float(t[start]), float(t[-1])))
+    return spans
+
+
 def speed_figure(traj: Trajectory, title: str = "Speed profile") -> Figure:
-    """Speed against time, one panel per agent."""
+    """Speed against time, one panel per agent; shaded where the agent is near an obstacle it
+    avoids (drones: within the APF influence distance, rovers: the deflection region; see
+    ``hetswarm_marl.metrics``), dotted: the speed its policy commanded, when it reports one."""
     agents = list(traj.positions)
     fig = Figure(figsize=(8.0, 2.2 * len(agents) + 0.6))
     axes = fig.subplots(len(agents), 1, sharex=True, squeeze=False)[:, 0]
     t = np.asarray(traj.times)
     for ax, agent in zip(axes, agents, strict=True):
-        v = speeds(traj.positions[agent], traj.dt)
+        pos = traj.positions[agent]
+        v = speeds(pos, traj.dt)
         drone = agent.startswith("drone")
+        radius = NEAR_TALL_M if drone else NEAR_LOW_M
+        avoid = obstacles_avoided_by(agent, traj.obstacles)
+        near = clearance_series(pos, avoid, t) <= radius
+        for k, (a, b) in enumerate(_near_spans(t, near)):
+            label = f"within {radius:g} m of an obstacle" if k == 0 else None
+            ax.axvspan(a, b, color="tab:orange", alpha=0.2, lw=0, label=label)
         ax.plot(t[1:], v, color="black" if drone else "tab:blue", ls="-" if drone else "--")
+        commanded = traj.diagnostics.get(agent, {}).get("commanded_speed")
+        if commanded is not None:
+            ax.plot(t, commanded, color="0.5", ls=":", lw=1.0, label="commanded")
         ax.set_ylabel(f"{agent}\nspeed (m/s)")
         ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right", fontsize=7)
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(title)
     fig.tight_layout()
@@ -143,7 +191,7 @@ def success_vs_speed_figure(rows: Sequence[dict]) -> Figure:
         ax.errorbar(
             x,
             100 * y,
-            yerr=100 * np.vstack([y - lo, hi - y]),
+            yerr=100 * np.maximum(np.vstack([y - lo, hi - y]), 0.0),
             marker="o",
             capsize=3,
             label=policies,

@@ -11,10 +11,11 @@ import logging
 import multiprocessing as mp
 import os
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+from agents.base import Policy
 from eval.config import RunConfig
 from eval.episode import EpisodeResult, run_task, save_result
 from eval.store import RecordWriter, read_records
@@ -53,6 +54,15 @@ class Worker:
         for env in self._envs.values():
             env.close()
         self._envs.clear()
+
+
+def run_in_process(
+    env: Any, tasks: Iterable[EpisodeTask], given: Mapping[str, Policy] | None = None
+) -> list[dict[str, Any]]:
+    """The records of ``tasks`` played in turn on ``env`` in this process, writing nothing and
+    keeping no trajectories: training-time validation, whose learner is a policy object in
+    ``given`` (``eval.episode.team_for``) and whose env carries the training reward."""
+    return [run_task(env, t, given, keep_trajectory=False).record for t in tasks]
 
 
 _worker: Worker | None = None
@@ -117,9 +127,15 @@ def _progress(total: int, initial: int, enabled: bool):
 
 
 def run(cfg: RunConfig, tasks: Iterable[EpisodeTask], out: Path) -> tuple[int, list[dict]]:
-    """Run the tasks not yet recorded in ``out``; returns (number run now, all records)."""
+    """Run the tasks not yet recorded in ``out``; returns (number run now, the records of the
+    tasks: one per task, whatever else the file holds)."""
     tasks = list(tasks)
+    keys = {t.key for t in tasks}
     records = read_records(out)
+    stray = [r for r in records if r["key"] not in keys]
+    if stray:
+        log.warning("%s: ignoring %d records of episodes not in this run", out, len(stray))
+        records = [r for r in records if r["key"] in keys]
     done = {r["key"] for r in records}
     pending = [t for t in tasks if t.key not in done]
     log.info(

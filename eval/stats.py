@@ -41,14 +41,19 @@ _T975 = (  # two-sided 95 % Student t quantiles, df = 1..30
 
 
 def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial rate."""
-    if n <= 0:
+    """Wilson score interval of a binomial rate, clamped so that ``lo <= k/n <= hi`` holds
+    exactly (floating-point rounding would otherwise leave 10/10 a hair outside its interval)."""
+    if n < 0 or not 0 <= successes <= max(n, 0):
+        raise ValueError(f"wilson: successes must lie in [0, n], got {successes} of {n}")
+    if n == 0:
         return (0.0, 1.0)
     p = successes / n
     denom = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    lo = 0.0 if successes == 0 else min(max(0.0, centre - half), p)
+    hi = 1.0 if successes == n else max(min(1.0, centre + half), p)
+    return (lo, hi)
 
 
 def t975(df: int) -> float:
@@ -73,3 +78,19 @@ def mean_ci(values: Sequence[float]) -> tuple[float | None, float | None, float 
     sd = math.sqrt(sum((x - mean) ** 2 for x in v) / (n - 1))
     half = t975(n - 1) * sd / math.sqrt(n)
     return (mean, mean - half, mean + half, n)
+
+
+def paired_diff_ci(
+    a: Sequence[float | None], b: Sequence[float | None]
+) -> tuple[float | None, float | None, float | None, int]:
+    """(mean, low, high, n) of the differences ``a[i] - b[i]`` over the pairs where both are
+    finite numbers, with a t interval (None for fewer than 2 pairs). Pairing (the same episodes
+    under two policies) removes the episode-to-episode spread from the comparison."""
+    if len(a) != len(b):
+        raise ValueError(f"paired_diff_ci: {len(a)} values against {len(b)}; pairs needed")
+    diffs = [
+        float(x) - float(y)
+        for x, y in zip(a, b, strict=True)
+        if x is not None and y is not None and math.isfinite(x) and math.isfinite(y)
+    ]
+    return mean_ci(diffs)

@@ -1,8 +1,9 @@
 """BenchMARL: hetswarm_v0 as a BenchMARL task, and a tiny MAPPO/IPPO/MASAC experiment on it.
 
-BenchMARL tasks wrap TorchRL envs: ``HetSwarmClass.get_env_fun`` returns the ParallelEnv behind
-TorchRL's ``PettingZooWrapper`` (groups ``drone`` and ``rover``, the global ``state`` for
-centralised critics). ``HetSwarmTask`` enumerates the scenario families:
+BenchMARL tasks wrap TorchRL envs: ``HetSwarmClass.get_env_fun`` returns the raw ParallelEnv
+behind TorchRL's ``PettingZooWrapper`` (groups ``drone`` and ``rover``, the global ``state`` for
+centralised critics, the env's numeric infos as ``info``). ``HetSwarmTask`` enumerates the
+scenario families:
 
     from benchmarl_task import HetSwarmTask
     task = HetSwarmTask.DYNAMIC.get_task(config={"time_limit_s": 60.0})
@@ -26,7 +27,7 @@ from collections.abc import Callable
 from typing import Any
 
 from benchmarl.environments.common import Task, TaskClass
-from marl_common import NumericInfos, make_parallel_env
+from marl_common import make_parallel_env
 from torchrl.data import Composite
 from torchrl.envs import EnvBase
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
@@ -87,7 +88,7 @@ def make_with(family: str, cfg: dict[str, Any], seed: int | None, device) -> Env
     """The TorchRL env of one task (what ``get_env_fun`` returns a factory of)."""
     cfg = dict(cfg)
     base = make_parallel_env(family, cfg.pop("time_limit_s"), **cfg)
-    return PettingZooWrapper(env=NumericInfos(base), return_state=True, seed=seed, device=device)
+    return PettingZooWrapper(env=base, return_state=True, seed=seed, device=device)
 
 
 def _group_entries(env: EnvBase, key: str) -> Composite:

@@ -13,7 +13,7 @@ the shared policy can tell them apart. Then the ParallelEnv becomes an SB3 VecEn
   'seed'``, so ``PPO(..., seed=...)`` fails), time-limit truncation is flagged as
   ``TimeLimit.truncated`` so PPO bootstraps it (SuperSuit reports it as a plain ``done``), and
   the infos of the last step keep the episode's outcome (SuperSuit overwrites them with the
-  reset's infos, so ``termination_reason`` is ``None`` at the end).
+  reset's infos, so ``termination_reason`` is 0, "the episode goes on", at the end).
 
 Limits, whichever path: padding puts different quantities at the same input positions (drone
 index 3 is a velocity, rover index 3 a heading sine; the drone's last five inputs are padding

@@ -7,8 +7,9 @@ on the env's global ``state`` (MAPPO), with ``--ippo`` one on each agent's obser
 script checks the specs (``check_env_specs``), collects ``--frames`` frames in batches of
 ``--frames-per-batch`` and runs PPO epochs on each batch (GAE per group, group rewards).
 
-The env's infos hold strings and ``None`` (``termination_reason``, ``collided_with``), which
-TorchRL cannot turn into tensors: ``marl_common.NumericInfos`` encodes them as numbers first.
+The raw env goes straight into ``PettingZooWrapper``: its infos are numbers with fixed keys, so
+they become ``(group, "info", key)`` entries (``termination_reason`` and ``collided_with`` are
+codes: ``hetswarm_marl.termination_reason_name`` decodes them).
 
     .venv/bin/python examples/torchrl_mappo.py --frames 256 --frames-per-batch 128
     .venv/bin/python examples/torchrl_mappo.py --frames 2_000_000 --time-limit 60  # a real run
@@ -37,12 +38,12 @@ try:  # torchrl >= 0.12
 except ImportError:  # pragma: no cover - older torchrl
     from torchrl.collectors import SyncDataCollector as Collector
 
-from marl_common import NumericInfos, make_parallel_env
+from marl_common import make_parallel_env
 
 
 def make_env(scenario: str = "dynamic", time_limit_s: float | None = 2.0, seed: int = 0, **kw):
     """hetswarm_v0 as a TorchRL env: one group per agent type, the global state as ``state``."""
-    base = NumericInfos(make_parallel_env(scenario, time_limit_s, **kw))
+    base = make_parallel_env(scenario, time_limit_s, **kw)
     # parallel env: the wrapper resets the whole team when any agent is done (done_on_any)
     return PettingZooWrapper(env=base, return_state=True, seed=seed)
 

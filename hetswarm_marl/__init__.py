@@ -3,6 +3,10 @@
 import hetswarm_marl
 env = hetswarm_marl.parallel_env()            # ParallelEnv, default dynamic scenario family
 aec = hetswarm_marl.env()                     # AEC version
+
+Infos are numbers only; ``hetswarm_marl.termination_reason_name(info["termination_reason"])``
+and ``hetswarm_marl.collision_kind_name(info["collided_with"])`` give the names of the codes
+(tables: ``TERMINATION_REASONS``, ``COLLISION_KINDS``; see ``hetswarm_marl.envs.infos``).
 """
 
 import logging
@@ -10,8 +14,29 @@ import logging
 from hetswarm_marl import registration  # noqa: F401  (PettingZoo registry)
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs.hetswarm_v0 import env, parallel_env, raw_env
+from hetswarm_marl.envs.infos import (
+    COLLISION_KINDS,
+    INFO_KEYS,
+    TERMINATION_REASONS,
+    collision_kind_code,
+    collision_kind_name,
+    termination_reason_code,
+    termination_reason_name,
+)
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
-__all__ = ["EnvConfig", "env", "parallel_env", "raw_env"]
+__all__ = [
+    "COLLISION_KINDS",
+    "INFO_KEYS",
+    "TERMINATION_REASONS",
+    "EnvConfig",
+    "collision_kind_code",
+    "collision_kind_name",
+    "env",
+    "parallel_env",
+    "raw_env",
+    "termination_reason_code",
+    "termination_reason_name",
+]
 __version__ = "0.1.0"

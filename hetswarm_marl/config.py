@@ -3,24 +3,75 @@
 ``EnvConfig`` gathers the parts; ``EnvConfig.from_kwargs`` accepts the flat keyword arguments of
 ``hetswarm_marl.parallel_env(...)`` and nested dicts for the parts. Bad values raise
 ``ValueError`` naming the field.
+
+Every field is checked against its annotation by ``check_fields`` (first thing in each
+``__post_init__``): ``int`` takes integers but not bools, ``float`` takes finite ints and floats
+but not bools, both bounded by ``MAX_ABS``; tuples, optional values, strings and nested
+dataclasses are checked likewise. The same checks serve other configs (training files):
+
+- ``check_fields(obj, owner, prefix)``: every field of a dataclass instance;
+- ``check_value(value, annotation, where, owner)``: one value against an annotation
+  (``float``, ``int | None``, ``tuple[float, float]``, ...);
+- ``check_mapping(values, schema, owner, prefix)``: a plain dict of settings against a
+  ``{key: annotation}`` schema (unknown keys refused);
+- ``check_range(value, owner, where, lo, hi)``: a number in an interval;
+- ``check_seed(value, owner, where)``: a random seed (an integer in [0, 2**128));
+- ``read_data_file(path)``: a YAML/JSON file parsed with size, nesting and alias limits;
+- ``short_repr(value)``: a bounded repr for error messages.
+
+All raise ``ValueError("{owner}field '{where}': ...")``.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from hetswarm_marl.scenarios.generator import GeneratorConfig
-from hetswarm_marl.scenarios.spec import ScenarioSpec
+from hetswarm_marl.scenarios.loader import read_data_file
+from hetswarm_marl.scenarios.spec import (
+    MAX_ABS,
+    ScenarioSpec,
+    check_fields,
+    check_range,
+    check_seed,
+    check_value,
+    short_repr,
+)
+
+__all__ = [
+    "ACTION_MODES",
+    "MAX_ABS",
+    "RENDER_MODES",
+    "EnvConfig",
+    "ObservationConfig",
+    "QuadrotorParams",
+    "RewardConfig",
+    "RoverParams",
+    "SimConfig",
+    "check_fields",
+    "check_mapping",
+    "check_range",
+    "check_seed",
+    "check_value",
+    "read_data_file",
+    "short_repr",
+]
 
 ACTION_MODES = ("velocity", "low_level")
 RENDER_MODES = ("rgb_array", "human")
+OWNER = "EnvConfig "
+"""Prefix of every env-argument error message."""
+MAX_AGENTS_PER_KIND = 8
+MAX_SIM_HZ = 10_000
+MAX_SOLVER_ITERATIONS = 1_000
+MAX_K_OBSTACLES = 256
+MAX_REWARD_WEIGHT = 1e6
+MAX_CYCLES = 10**9
 
 
 @dataclass(frozen=True)
@@ -41,18 +92,22 @@ class SimConfig:
     """Bullet's cone friction model (True) or its cheaper pyramid approximation (False)."""
 
     def __post_init__(self) -> None:
+        check_fields(self, OWNER, "sim")
         _require(
             self.obstacle_update in ("substep", "control"),
             "sim.obstacle_update",
-            f"{self.obstacle_update!r} not in ('substep', 'control')",
+            f"{short_repr(self.obstacle_update)} not in ('substep', 'control')",
         )
-        _require(self.sim_hz > 0 and self.ctrl_hz > 0, "sim.sim_hz/ctrl_hz", "must be positive")
+        check_range(self.sim_hz, OWNER, "sim.sim_hz", 1, MAX_SIM_HZ)
+        check_range(self.ctrl_hz, OWNER, "sim.ctrl_hz", 1, self.sim_hz)
         _require(
             self.sim_hz % self.ctrl_hz == 0,
             "sim.ctrl_hz",
             f"{self.ctrl_hz} must divide sim_hz={self.sim_hz}",
         )
-        _require(self.solver_iterations >= 1, "sim.solver_iterations", "must be >= 1")
+        check_range(
+            self.solver_iterations, OWNER, "sim.solver_iterations", 1, MAX_SOLVER_ITERATIONS
+        )
 
     @property
     def substeps(self) -> int:
@@ -64,7 +119,7 @@ class QuadrotorParams:
     """Crazyflie-2.x-class quadrotor ("CF2X") and its cascaded flight controller."""
 
     mass: float = 0.027
-    """kg"""
+    """Body mass (kg); the simulated body is built with it and the controller assumes it."""
     arm: float = 0.0397
     """Motor distance from the centre (m)."""
     kf: float = 3.16e-10
@@ -74,11 +129,12 @@ class QuadrotorParams:
     ixx: float = 1.4e-5
     iyy: float = 1.4e-5
     izz: float = 2.17e-5
-    """Principal inertias (kg m^2)."""
+    """Principal inertias of the simulated body (kg m^2); each must not exceed the sum of the
+    other two."""
     thrust_to_weight: float = 2.25
     """Max total thrust / weight; sets the max rpm."""
     collision_radius: float = 0.06
-    """m (cylinder of length 0.025 m)."""
+    """Radius of the body's collision cylinder (m; the cylinder is 0.025 m long)."""
     max_speed_xy: float = 1.0
     """Horizontal speed limit (m/s); a full action means this speed."""
     max_speed_z: float = 0.5
@@ -100,8 +156,19 @@ class QuadrotorParams:
     """Body-rate damping gains (N m s/rad)."""
 
     def __post_init__(self) -> None:
-        for name in ("mass", "arm", "kf", "km", "ixx", "iyy", "izz", "max_speed_xy", "max_speed_z"):
+        check_fields(self, OWNER, "drone")
+        positive = ("mass", "arm", "kf", "km", "ixx", "iyy", "izz", "collision_radius")
+        for name in (*positive, "max_speed_xy", "max_speed_z"):
             _require(getattr(self, name) > 0, f"drone.{name}", "must be positive")
+        inertia = {"ixx": self.ixx, "iyy": self.iyy, "izz": self.izz}
+        for name, value in inertia.items():
+            others = sum(inertia.values()) - value
+            _require(
+                value <= others * (1.0 + 1e-9),
+                f"drone.{name}",
+                f"{value} exceeds the sum of the other two principal inertias ({others}); "
+                "no rigid body has such an inertia",
+            )
         _require(self.thrust_to_weight > 1.0, "drone.thrust_to_weight", "must exceed 1")
         _require(0 < self.max_tilt_rad < math.pi / 2, "drone.max_tilt_rad", "must lie in (0, pi/2)")
 
@@ -119,13 +186,15 @@ class RoverParams:
     """Differential-drive rover (two driven wheels, two casters) and its drive controller."""
 
     mass: float = 3.0
-    """Chassis mass (kg)."""
+    """Chassis mass (kg); each of the two wheels adds 0.2 kg."""
     length: float = 0.36
     width: float = 0.26
-    """Chassis footprint (m)."""
+    """Chassis box footprint (m); the box is 0.08 m tall. The casters sit 0.04 m inside the
+    front and rear faces, so ``length`` must leave room for them (>= 0.15 m)."""
     wheel_radius: float = 0.05
+    """Radius of the driven wheels (m); the axles sit this high above the ground."""
     track: float = 0.30
-    """Distance between the driven wheels (m)."""
+    """Distance between the driven wheels' centres (m)."""
     max_speed: float = 0.8
     """Forward speed limit (m/s); a full action means this speed."""
     max_yaw_rate: float = 2.0
@@ -140,6 +209,7 @@ class RoverParams:
     """Max wheel motor force (N m)."""
 
     def __post_init__(self) -> None:
+        check_fields(self, OWNER, "rover")
         for name in (
             "mass",
             "length",
@@ -150,11 +220,20 @@ class RoverParams:
             "max_yaw_rate",
         ):
             _require(getattr(self, name) > 0, f"rover.{name}", "must be positive")
+        # casters: centres 0.04 m inside the chassis ends, radius 0.025 m, ahead of the axle
+        _require(
+            self.length >= 0.15,
+            "rover.length",
+            f"{self.length} m leaves no room for the casters; must be >= 0.15",
+        )
 
     @property
     def body_radius(self) -> float:
-        """Radius of the circle around the chassis footprint (m), for clearances."""
-        return 0.5 * math.hypot(self.length, self.width)
+        """Radius (m) of the circle, seen from above, around everything of the body that
+        collides: the chassis corners or the wheels' outer edges, whichever reach farther (the
+        casters lie inside the chassis). Scenario clearances use it."""
+        corners = 0.5 * math.hypot(self.length, self.width)
+        return max(corners, 0.5 * self.track + self.wheel_radius)
 
 
 @dataclass(frozen=True)
@@ -167,7 +246,11 @@ class ObservationConfig:
     """Bound of obstacle velocities in the observation space (m/s)."""
 
     def __post_init__(self) -> None:
-        _require(self.k_obstacles >= 1, "obs.k_obstacles", "must be >= 1")
+        check_fields(self, OWNER, "obs")
+        check_range(self.k_obstacles, OWNER, "obs.k_obstacles", 1, MAX_K_OBSTACLES)
+        check_range(
+            self.max_obstacle_speed, OWNER, "obs.max_obstacle_speed", 0.0, 1e3, lo_open=True
+        )
 
 
 @dataclass(frozen=True)
@@ -191,6 +274,14 @@ class RewardConfig:
     link_slack_m: float = 1.0
     """Leader distance a rover may keep without the link penalty (m)."""
 
+    def __post_init__(self) -> None:
+        check_fields(self, OWNER, "reward")
+        for f in dataclasses.fields(self):
+            if f.name != "link_slack_m":
+                w = MAX_REWARD_WEIGHT
+                check_range(getattr(self, f.name), OWNER, f"reward.{f.name}", -w, w)
+        check_range(self.link_slack_m, OWNER, "reward.link_slack_m", 0.0, 1e3)
+
 
 @dataclass(frozen=True)
 class EnvConfig:
@@ -201,7 +292,7 @@ class EnvConfig:
     YAML/JSON scenario file, a ``ScenarioSpec``, or a ``GeneratorConfig``.
     """
 
-    scenario: str | ScenarioSpec | GeneratorConfig = "dynamic"
+    scenario: str | Path | ScenarioSpec | GeneratorConfig = "dynamic"
     n_drones: int = 1
     n_rovers: int = 1
     action_mode: str = "velocity"
@@ -220,39 +311,36 @@ class EnvConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def __post_init__(self) -> None:
-        _require(1 <= self.n_drones <= 8, "n_drones", f"{self.n_drones} must lie in [1, 8]")
-        _require(1 <= self.n_rovers <= 8, "n_rovers", f"{self.n_rovers} must lie in [1, 8]")
+        check_fields(self, OWNER)
+        check_range(self.n_drones, OWNER, "n_drones", 1, MAX_AGENTS_PER_KIND)
+        check_range(self.n_rovers, OWNER, "n_rovers", 1, MAX_AGENTS_PER_KIND)
         _require(
             self.action_mode in ACTION_MODES,
             "action_mode",
-            f"{self.action_mode!r} not in {ACTION_MODES}",
+            f"{short_repr(self.action_mode)} not in {ACTION_MODES}",
         )
         _require(
             self.render_mode is None or self.render_mode in RENDER_MODES,
             "render_mode",
-            f"{self.render_mode!r} not in {RENDER_MODES} or None",
+            f"{short_repr(self.render_mode)} not in {RENDER_MODES} or None",
         )
-        _require(
-            self.link_break_m is None or self.link_break_m > 0,
-            "link_break_m",
-            "must be positive or None",
-        )
-        _require(
-            self.max_cycles is None or self.max_cycles >= 1, "max_cycles", "must be >= 1 or None"
-        )
-        _require(
-            isinstance(self.scenario, str | Path | ScenarioSpec | GeneratorConfig),
-            "scenario",
-            f"unsupported type {type(self.scenario).__name__}",
-        )
+        if self.link_break_m is not None:
+            check_range(self.link_break_m, OWNER, "link_break_m", 0.0, 1e4, lo_open=True)
+        if self.max_cycles is not None:
+            check_range(self.max_cycles, OWNER, "max_cycles", 1, MAX_CYCLES)
+        if isinstance(self.scenario, str | Path):
+            name = str(self.scenario)
+            _require(bool(name) and "\0" not in name, "scenario", f"{short_repr(name)} is no name")
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
         """Build from ``parallel_env`` keyword arguments; part dicts become dataclasses."""
         known = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(set(kwargs) - set(known))
+        unknown = [short_repr(k, 40) for k in kwargs if k not in known]
         if unknown:
-            raise TypeError(f"unknown env argument(s) {unknown}; valid: {sorted(known)}")
+            raise TypeError(
+                f"unknown env argument(s) {', '.join(unknown[:5])}; valid: {sorted(known)}"
+            )
         parts = {
             "sim": SimConfig,
             "drone": QuadrotorParams,
@@ -271,29 +359,49 @@ class EnvConfig:
 
     @classmethod
     def from_file(cls, path: str | Path) -> EnvConfig:
-        """Load an env config from YAML/JSON (same keys as ``parallel_env``)."""
-        path = Path(path)
-        raw = (
-            json.loads(path.read_text())
-            if path.suffix == ".json"
-            else yaml.safe_load(path.read_text())
-        )
+        """Load an env config from YAML/JSON (same keys as ``parallel_env``); any problem is a
+        ``ValueError`` naming the file (and the field)."""
+        raw = read_data_file(path, what="env config")
         if not isinstance(raw, dict):
-            raise ValueError(f"{path}: expected a mapping of env arguments")
+            raise ValueError(f"{path}: expected a mapping of env arguments, got {short_repr(raw)}")
+        if not all(isinstance(k, str) for k in raw):
+            bad = next(k for k in raw if not isinstance(k, str))
+            raise ValueError(f"{path}: env argument names are strings, got {short_repr(bad)}")
         try:
             return cls.from_kwargs(**raw)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{path}: {exc}") from exc
 
 
+def check_mapping(
+    values: Any, schema: Mapping[str, Any], owner: str = "", prefix: str = ""
+) -> None:
+    """Check a plain mapping of settings: every key is in ``schema`` (``{key: annotation}``)
+    and its value passes ``check_value`` against that annotation (keys missing from ``values``
+    are fine). E.g. ``check_mapping(hyper, {"learning_rate": float, "n_steps": int},
+    "train config ", "hyper")`` refuses ``{"learning_rate": "fast"}`` naming
+    ``hyper.learning_rate``."""
+    where = prefix or "<root>"
+    if not isinstance(values, Mapping):
+        raise ValueError(f"{owner}field '{where}': expected a mapping, got {short_repr(values)}")
+    for key, value in values.items():
+        if not isinstance(key, str) or key not in schema:
+            raise ValueError(
+                f"{owner}field '{where}': unknown key {short_repr(key, 40)}; "
+                f"valid: {sorted(schema)}"
+            )
+        check_value(value, schema[key], f"{prefix}.{key}" if prefix else key, owner)
+
+
 def _part_from_dict(cls: type, values: dict[str, Any], prefix: str) -> Any:
     known = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - known)
+    unknown = [short_repr(k, 40) for k in values if not isinstance(k, str) or k not in known]
     if unknown:
-        raise ValueError(f"field '{prefix}': unknown key(s) {unknown}; valid: {sorted(known)}")
+        shown = ", ".join(unknown[:5])
+        raise ValueError(f"{OWNER}field '{prefix}': unknown key(s) {shown}; valid: {sorted(known)}")
     return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
 
 
 def _require(ok: bool, field_name: str, message: str) -> None:
     if not ok:
-        raise ValueError(f"EnvConfig field '{field_name}': {message}")
+        raise ValueError(f"{OWNER}field '{field_name}': {message}")

@@ -173,9 +173,152 @@ def test_episode_metrics_of_a_synthetic_team():
     assert out["drone_0.min_clearance_m"] == pytest.approx(0.8)  # tall only
     assert out["rover_0.min_clearance_m"] == pytest.approx(0.7)  # low at 1.0 - 0.3
     assert out["rover_0.mean_speed_mps"] == pytest.approx(1.0)
-    assert out["rover_0.deviation_m"] == pytest.approx(0.5)
-    assert out["rover_0.deviation_near_low_m"] == pytest.approx(0.5)
+    assert out["rover_0.deviation_from_leader_route_m"] == pytest.approx(0.5)
+    assert out["rover_0.deviation_from_leader_route_near_low_m"] == pytest.approx(0.5)
     assert out["rover_0.near_low_samples"] > 0
     assert out["rover_0.link_length_mean_m"] == pytest.approx(0.5)
     assert out["rover_0.arrival_time_s"] == pytest.approx(9.8)  # first sample within 0.25 m
-    assert "rover_0.planned_deviation_m" not in out
+    assert "rover_0.deviation_planned_m" not in out  # no plan recorded
+    assert "rover_0.deviation_m" not in out  # renamed: it includes the formation offset
+    assert out["failure_cause"] is None
+
+
+# ---------------------------------------------------------------------- the paper's metrics
+def _team(n=101, rover=None, **kw):
+    t = np.arange(n) * DT
+    drone = line(0.0, 10.0, n, z=1.0)
+    rover = line(0.0, 10.0, n, y=-0.5) if rover is None else rover
+    base = dict(
+        times=t,
+        positions={"drone_0": drone, "rover_0": rover},
+        leaders={"rover_0": "drone_0"},
+        collided_with={"drone_0": [None] * n, "rover_0": [None] * n},
+        termination_reason="goal",
+        goals={"drone_0": (10.0, 0.0), "rover_0": (10.0, -0.5)},
+        goal_tolerance_m=0.25,
+    )
+    return m.Trajectory(**(base | kw))
+
+
+def test_deviation_from_the_planned_path_over_the_route_and_near_low_obstacles():
+    n = 101
+    rover = line(0.0, 10.0, n, y=-0.5)
+    rover[45:56, 1] = -0.9  # deflected 0.4 m round the low obstacle at x = 5
+    planned = line(0.0, 10.0, n, y=-0.5)[:, :2]
+    planned[:, 1] += 0.1  # the plan sits 0.1 m to the side everywhere ...
+    planned[45:56, 1] = -0.4  # ... and the rover leaves it by 0.5 m while deflecting
+    planned[-1] = np.nan  # the last sample has no plan (no predict after the last step)
+    low = ObstacleSpec(kind="low", position=(5.0, -1.5), radius=0.2)
+    traj = _team(rover=rover, obstacles=(low,), planned={"rover_0": planned})
+    out = m.episode_metrics(traj)
+    assert out["rover_0.deviation_planned_m"] == pytest.approx((89 * 0.1 + 11 * 0.5) / 100)
+    assert out["rover_0.deviation_planned_max_m"] == pytest.approx(0.5)
+    # near = within NEAR_LOW_M of the surface: |y + 1.5| - 0.2 <= 0.75 holds for the 11
+    # deflected samples only (0.4 m from the surface); the others are 0.8 m away
+    assert out["rover_0.deviation_planned_near_low_m"] == pytest.approx(0.5)
+    # the leader's route is 0.5 m away (the formation offset), 0.9 m while deflected
+    assert out["rover_0.deviation_from_leader_route_m"] == pytest.approx((90 * 0.5 + 11 * 0.9) / n)
+    assert out["rover_0.deviation_from_leader_route_near_low_m"] == pytest.approx(0.9)
+
+
+def test_share_of_time_disconnected_from_the_leader():
+    n = 101
+    state = np.zeros(n)
+    state[20:45] = 1.0  # linked to a ground obstacle for 25 samples
+    state[-1] = np.nan
+    traj = _team(diagnostics={"rover_0": {"link_state": state}})
+    assert m.episode_metrics(traj)["rover_0.disconnected_share"] == pytest.approx(25 / 100)
+    assert "rover_0.disconnected_share" not in m.episode_metrics(_team())
+
+
+def test_table_ii_time_is_the_leader_drones_arrival_not_the_teams():
+    n = 101
+    drone = line(0.0, 10.0, n, z=1.0)
+    drone[60:] = [10.0, 0.0, 1.0]  # at the goal from t = 6 s
+    traj = _team(positions={"drone_0": drone, "rover_0": line(0.0, 10.0, n, y=-0.5)})
+    out = m.episode_metrics(traj)
+    assert out["leader_arrival_time_s"] == pytest.approx(6.0)
+    assert out["completion_time_s"] == pytest.approx(10.0)  # the team's: the rover's arrival
+    lost = dict(traj.goals) | {"drone_0": (10.0, 5.0)}
+    assert m.episode_metrics(_team(goals=lost))["leader_arrival_time_s"] is None
+
+
+def test_body_to_surface_clearance_of_the_rover_footprint_and_the_drone():
+    from hetswarm_marl.config import QuadrotorParams, RoverParams
+
+    rover, drone = m.rover_footprint(RoverParams()), m.drone_footprint(QuadrotorParams())
+    ob = ObstacleSpec(kind="low", position=(1.0, 0.0), radius=0.2)
+    xy, t = np.zeros((3, 2)), np.zeros(3)
+    yaw = np.array([0.0, np.pi / 2, np.nan])
+    d = m.footprint_distances(rover, ob, xy, yaw, t)
+    # facing it: 1 - 0.2 - half length 0.18; side on: the wheel's outer edge, 0.15 + 0.05 out;
+    # heading unknown: the enclosing circle (body_radius)
+    assert d[0] == pytest.approx(0.62)
+    assert d[1] == pytest.approx(0.6)
+    assert d[2] == pytest.approx(0.8 - RoverParams().body_radius)
+    assert m.footprint_distances(drone, ob, xy, None, t) == pytest.approx(0.8 - 0.06)
+    traj = _team(
+        n=3,
+        rover=np.zeros((3, 3)),
+        obstacles=(ob,),
+        headings={"rover_0": yaw},
+        footprints={"rover_0": rover},
+        goals={},
+    )
+    out = m.episode_metrics(traj)
+    assert out["rover_0.min_clearance_m"] == pytest.approx(0.8)  # centre-to-surface
+    assert out["rover_0.min_clearance_body_m"] == pytest.approx(0.8 - RoverParams().body_radius)
+    assert "drone_0.min_clearance_body_m" not in out  # no footprint given
+
+
+def _boundary(footprint, xy, yaw, n=720):
+    """Dense points on the footprint's outline, in the world."""
+    pts = []
+    hl, hw = footprint.half_length, footprint.half_width
+    s = np.linspace(-1, 1, n)
+    pts += [np.column_stack([s * hl, np.full(n, v)]) for v in (hw, -hw)]
+    pts += [np.column_stack([np.full(n, v), s * hw]) for v in (hl, -hl)]
+    a = np.linspace(0, 2 * np.pi, n)
+    pts += [np.column_stack([x + r * np.cos(a), y + r * np.sin(a)]) for x, y, r in footprint.discs]
+    p = np.vstack(pts)
+    c, sn = math.cos(yaw), math.sin(yaw)
+    return np.column_stack([xy[0] + c * p[:, 0] - sn * p[:, 1], xy[1] + sn * p[:, 0] + c * p[:, 1]])
+
+
+def test_footprint_distance_matches_a_dense_outline_for_boxes_and_cylinders():
+    from hetswarm_marl.config import RoverParams
+
+    fp = m.rover_footprint(RoverParams())
+    rng = np.random.default_rng(3)
+    for k in range(40):
+        half = tuple(float(h) for h in rng.uniform(0.1, 0.4, 2))
+        shape = "box" if k % 2 else "cylinder"
+        ob = ObstacleSpec(kind="low", position=(0.0, 0.0), shape=shape, half_extents=half)
+        xy, yaw = rng.uniform(-1.0, 1.0, 2), float(rng.uniform(-np.pi, np.pi))
+        got = m.footprint_distances(fp, ob, xy[None], np.array([yaw]), np.zeros(1))[0]
+        outline = _boundary(fp, xy, yaw)
+        ref = m.surface_distances(ob, outline, np.zeros(len(outline))).min()
+        if ref > 0.01:  # apart: the outline's nearest point
+            assert got == pytest.approx(ref, abs=2e-3), (k, xy, yaw)
+        else:  # touching or overlapping
+            assert got < 0.01, (k, xy, yaw)
+
+
+def test_drones_move_faster_near_obstacles_is_measured_while_cruising():
+    tall = ObstacleSpec(kind="tall", position=(5.0, 0.6), radius=0.2)  # near: |x - 5| <= 0.25
+    x = [0.0]
+    while x[-1] < 10.0:  # 0.6 m/s within the APF's reach of the obstacle, 0.3 m/s elsewhere
+        x.append(x[-1] + (0.06 if abs(x[-1] - 5.0) <= 0.25 else 0.03))
+    x = np.array(x)
+    x[:5] = 0.0  # waits at the start: left out (not cruising), like the goal
+    n = len(x)
+    drone = np.column_stack([x, np.zeros(n), np.ones(n)])
+    traj = _team(
+        n=n,
+        positions={"drone_0": drone, "rover_0": drone.copy()},
+        obstacles=(tall,),
+        goals={"drone_0": (float(x[-1]), 0.0)},
+    )
+    out = m.episode_metrics(traj)
+    assert out["drone_0.speed_near_obstacles_mps"] == pytest.approx(0.6)
+    assert out["drone_0.speed_away_mps"] == pytest.approx(0.3)

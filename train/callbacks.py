@@ -1,20 +1,22 @@
-"""Callbacks: evaluation on held-out validation seeds (learning curve, best model)."""
+"""Callbacks: evaluation on held-out validation seeds (learning curve ``eval.csv`` and its
+figure ``learning_curve.png``, best model), and checkpoints that carry their statistics in the
+pickle-free ``.npz`` too."""
 
 from __future__ import annotations
 
 import csv
-import dataclasses
 import logging
 import time
 from pathlib import Path
 from typing import Any
 
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
-from agents.sb3 import MODEL_NAME, STATS_NAME, SB3Policy, compose_residual
+from agents.sb3 import MODEL_NAME, STATS_NAME, policy_from_config, save_stats
 from train.config import TrainConfig
-from train.envs import make_parallel_env, make_team, validation_suite
-from train.evaluate import evaluate, summarize
+from train.curve import write_run_curve
+from train.envs import make_parallel_env
+from train.evaluate import summarize, validate, validation_tasks
 
 log = logging.getLogger(__name__)
 
@@ -31,14 +33,33 @@ CURVE_FIELDS = (
 )
 
 
-def learned_policy(cfg: TrainConfig, model: Any, stats: Any, expert: Any, layout: Any) -> Any:
-    """The deployed policy of a model being trained (the composition ``load_policy`` uses);
-    ``layout``: the learner's observation layout (read by a gate or threat view)."""
-    repeat = cfg.env.action_repeat
-    if cfg.mode == "replace":
-        return SB3Policy(model, stats, repeat)
-    res = dataclasses.asdict(cfg.residual)
-    return compose_residual(expert, SB3Policy(model, stats), layout, res, repeat)
+def learned_policy(cfg: TrainConfig, model: Any, stats: Any, env: Any) -> Any:
+    """The deployed policy of a model being trained, for ``cfg.learner`` in ``env``: what
+    ``load_policy`` builds from the saved run, from the same config
+    (``agents.sb3.policy_from_config`` on ``cfg.to_dict()``, which ``config.yaml`` records)."""
+    return policy_from_config(model, stats, env, cfg.learner, cfg.to_dict())
+
+
+def save_model(model: Any, model_path: Path, stats: Any, stats_path: Path) -> None:
+    """``model_path`` (SB3 zip) and, with a ``VecNormalize``, its statistics twice:
+    ``stats_path`` (.npz, what ``load_policy`` reads) and the same name in ``.pkl`` (SB3's
+    pickle, read by ``--resume`` and SB3's own tools)."""
+    model.save(model_path)
+    if stats is not None:
+        stats.save(str(stats_path.with_suffix(".pkl")))
+        save_stats(stats, stats_path)
+
+
+class Checkpoints(CheckpointCallback):
+    """SB3's checkpoints (model, replay buffer, pickled ``VecNormalize`` for ``--resume``) plus
+    ``ckpt_vecnormalize_<n>_steps.npz`` beside each."""
+
+    def _on_step(self) -> bool:
+        go_on = super()._on_step()
+        stats = self.model.get_vec_normalize_env()
+        if self.n_calls % self.save_freq == 0 and stats is not None:
+            save_stats(stats, Path(self._checkpoint_path("vecnormalize_", extension="npz")))
+        return go_on
 
 
 class WallClockLimit(BaseCallback):
@@ -74,15 +95,17 @@ def previous_env_steps(path: Path) -> int:
 
 
 class HeldOutEval(BaseCallback):
-    """Every ``cfg.eval.every`` decisions: success on the validation suite, best model saved."""
+    """Every ``cfg.eval.every`` decisions: success on the validation episodes (``python -m
+    eval``'s, run in this process by its runner: ``train.evaluate``), best model saved.
+    ``records``: the episode records of the last validation."""
 
     def __init__(self, cfg: TrainConfig, out: Path):
         super().__init__()
         self.cfg = cfg
         self.out = out
-        self.specs = validation_suite(cfg)
         self.env = make_parallel_env(cfg)
-        self.team = make_team(cfg, self.env)
+        self.tasks = validation_tasks(cfg, self.env.possible_agents)
+        self.records: list[dict] = []
         self.best = previous_best(out / "eval.csv")
         self.env_steps = previous_env_steps(out / "eval.csv")
         """Env steps taken so far (with a gate or repeat, several per decision)."""
@@ -104,12 +127,9 @@ class HeldOutEval(BaseCallback):
 
     def run_eval(self) -> dict[str, float]:
         stats = self.model.get_vec_normalize_env()
-        team = dict(self.team)
-        learner = self.cfg.learner
-        team[learner] = learned_policy(
-            self.cfg, self.model, stats, self.team[learner], self.env.obs_layout(learner)
-        )
-        summary = summarize(evaluate(self.env, team, self.specs, seed=self.cfg.eval.seed))
+        policy = learned_policy(self.cfg, self.model, stats, self.env)
+        self.records = validate(self.env, self.tasks, {self.cfg.learner: policy})
+        summary = summarize(self.records)
         row = {
             "timesteps": self.num_timesteps,
             "env_steps": self.env_steps,
@@ -132,10 +152,9 @@ class HeldOutEval(BaseCallback):
 
     def _save(self, where: Path) -> None:
         where.mkdir(parents=True, exist_ok=True)
-        self.model.save(where / MODEL_NAME)
-        stats = self.model.get_vec_normalize_env()
-        if stats is not None:
-            stats.save(str(where / STATS_NAME))
+        save_model(
+            self.model, where / MODEL_NAME, self.model.get_vec_normalize_env(), where / STATS_NAME
+        )
 
     def _write_row(self, row: dict) -> None:
         path = self.out / "eval.csv"
@@ -145,6 +164,7 @@ class HeldOutEval(BaseCallback):
             if new:
                 w.writeheader()
             w.writerow(row)
+        write_run_curve(self.out)  # learning_curve.png follows every new row
 
     def _on_training_end(self) -> None:
         self.env.close()

@@ -43,15 +43,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--max-minutes", type=float, help="wall-clock budget of this invocation")
+    p.add_argument(
+        "--init-from", help="start a replace run from this cloned model folder (train.imitate)"
+    )
     return p
 
 
 def resolve_config(args: argparse.Namespace) -> TrainConfig:
     """Defaults <- stored run config (when resuming) <- --config file <- flags."""
     raw: dict = {}
-    stored = Path(args.out) / CONFIG_NAME if args.out else None
-    if args.resume and stored is not None and stored.is_file():
-        raw = load_yaml(stored)
+    if args.resume:
+        raw = load_yaml(stored_run_config(args.out))
     if args.config:
         raw = merge(raw, load_yaml(args.config))
     flags = {k: getattr(args, k) for k in FLAGS if getattr(args, k) is not None}
@@ -59,7 +61,33 @@ def resolve_config(args: argparse.Namespace) -> TrainConfig:
         flags["progress_bar"] = False
     if args.max_minutes is not None:
         flags["max_minutes"] = args.max_minutes
+    if args.init_from is not None:
+        flags["init_from"] = args.init_from
     return TrainConfig.from_dict(merge(raw, flags), where=args.config or "flags")
+
+
+def stored_run_config(out: str | None) -> Path:
+    """The config of the run that ``--resume`` continues; refuses a missing run."""
+    if not out:
+        raise RunDirError("--resume needs --out: the run directory to continue")
+    stored = Path(out) / CONFIG_NAME
+    if not stored.is_file():
+        what = "does not exist" if not Path(out).exists() else f"has no {CONFIG_NAME}"
+        raise RunDirError(
+            f"cannot resume {out}: it {what}, so there is no run to continue (drop --resume "
+            "to start a new run there)"
+        )
+    return stored
+
+
+def check_out_dir(out: Path) -> None:
+    """Refuse an ``--out`` that cannot be a run directory, before training builds anything."""
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {out} is a file, not a run directory")
+    try:  # an empty directory is a fresh run's, so making it early loses nothing
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RunDirError(f"--out {out}: cannot create the run directory ({exc.strerror})") from exc
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,8 +97,9 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         cfg = resolve_config(args)
+        check_out_dir(Path(cfg.out))
         out = train(cfg, resume=args.resume)
-    except (RunDirError, ValueError) as exc:
+    except (RunDirError, ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(f"run directory: {out}")

@@ -1,10 +1,16 @@
-"""``python -m train.compare``: the expert vs trained policies on held-out suite seeds.
+"""``python -m train.compare``: the expert vs trained policies on held-out suite episodes, run
+and scored by the eval package.
 
-Every policy is evaluated on the same scenarios (``get_suite(suite, episodes, seed)``; training
-layouts come from the env's own RNG and validation uses another suite seed, so these are
-never seen in training). Each named policy swaps in one trained agent (``NAME=PATH``) or several
-(``NAME=PATH+PATH``: e.g. a drone and a rover residual); the other agents run the expert.
-Writes ``episodes.jsonl`` and ``summary.md`` to ``--out`` and prints the table.
+Every named policy runs the episodes of ``python -m eval --suite SUITE --episodes N --seed
+SEED`` (``eval.tasks``: scenarios ``get_suite(suite, episodes, seed)``; training layouts come
+from the env's own RNG and validation uses another suite seed, so these are never seen in
+training), on eval's runner (``--workers`` processes). Each named policy swaps in one trained
+agent (``NAME=PATH``) or several (``NAME=PATH+PATH``: e.g. a drone and a rover residual); the
+other agents run the expert. The table gives each policy's success with its Wilson interval
+and per speed ratio; below it, each policy's paired difference against the expert on the same
+episodes with its 95% t interval (``eval.summary.paired_rows``, as ``python -m eval compare``).
+Writes ``episodes.jsonl`` (eval's records, each with its policy's name) and ``summary.md`` to
+``--out`` and prints the table.
 
     python -m train.compare --episodes 100 --seed 0 --policy residual=models/residual-drone
 """
@@ -12,16 +18,23 @@ Writes ``episodes.jsonl`` and ``summary.md`` to ``--out`` and prints the table.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
-import multiprocessing as mp
 from pathlib import Path
 
 import torch
 
 from agents.sb3 import CONFIG_NAME, read_config, resolve
-from train.config import SUITES
-from train.evaluate import EpisodeResult, evaluate, summarize
+from eval.config import RunConfig
+from eval.policies import PolicyError, parse_assignments, preflight
+from eval.runner import execute
+from eval.stats import wilson
+from eval.store import sort_records
+from eval.summary import paired_rows
+from eval.tasks import build_tasks
+from train.config import LEARNERS, SUITES
+
+BASELINE = "expert"
+"""The name of the all-expert team, the baseline of the paired differences."""
 
 
 def learner_of(path: str) -> str:
@@ -29,80 +42,95 @@ def learner_of(path: str) -> str:
     return str(read_config(cfg_file)["learner"])
 
 
-def run_policy(job: tuple[str, str | None, str, int, int]) -> list[EpisodeResult]:
-    """Evaluate one named policy (None: the expert team; ``a+b``: several trained agents) on
-    the suite."""
-    name, path, suite, episodes, seed = job
-    torch.set_num_threads(1)
-    from agents.expert import make_expert_team
-    from agents.sb3 import load_policy
-    from hetswarm_marl.scenarios.suites import get_suite
-    from train.envs import make_parallel_env
-
-    env = make_parallel_env()
-    team = make_expert_team(env)
-    for part in path.split("+") if path is not None else ():
-        learner = learner_of(part)
-        team[learner] = load_policy(part, env, learner)
-    results = evaluate(env, team, get_suite(suite, episodes, seed), seed=seed)
-    env.close()
-    return results
+def assignment_of(path: str | None) -> dict[str, str]:
+    """agent -> SPEC: the trained policies in ``path`` (``a+b``: several), the expert
+    elsewhere; None: the expert team."""
+    parts = path.split("+") if path is not None else []
+    return parse_assignments([f"{learner_of(p)}={p}" for p in parts], LEARNERS)
 
 
-def table(named: dict[str, list[EpisodeResult]], sources: dict[str, str]) -> str:
+def run_policy(assignment: dict[str, str], suite: str, episodes: int, seed: int, workers: int):
+    """eval's records of one team on the suite's episodes, in episode order."""
+    run = RunConfig(
+        suites=(suite,),
+        episodes=episodes,
+        seed=seed,
+        policies=tuple(assignment.items()),
+        workers=workers,
+        progress=False,
+        figures=False,
+    )
+    return sort_records([result.record for result in execute(build_tasks(run), run)])
+
+
+def table(named: dict[str, list[dict]], sources: dict[str, str]) -> str:
     ratios = sorted(
-        {r.speed_ratio for res in named.values() for r in res if r.speed_ratio is not None}
+        {r["speed_ratio"] for res in named.values() for r in res if r["speed_ratio"] is not None}
     )
     head = ["policy", "source", "n", "success", "95% CI"] + [f"r={x:g}" for x in ratios]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, res in named.items():
-        s = summarize(res)
+        n, k = len(res), sum(bool(r["success"]) for r in res)
+        lo, hi = wilson(k, n)
         per = []
         for x in ratios:
-            sub = [r for r in res if r.speed_ratio == x]
-            per.append(f"{sum(r.success for r in sub)}/{len(sub)}")
-        lines.append(
-            "| "
-            + " | ".join(
-                [
-                    name,
-                    sources[name],
-                    str(s["n"]),
-                    f"{s['success_rate']:.1%}",
-                    f"[{s['ci_low']:.1%}, {s['ci_high']:.1%}]",
-                    *per,
-                ]
-            )
-            + " |"
-        )
+            sub = [r for r in res if r["speed_ratio"] == x]
+            per.append(f"{sum(bool(r['success']) for r in sub)}/{len(sub)}")
+        rate = f"{k / n:.1%}" if n else "-"
+        cells = [name, sources[name], str(n), rate, f"[{lo:.1%}, {hi:.1%}]", *per]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def difference_note(named: dict[str, list[EpisodeResult]]) -> str:
-    """Success difference of each policy against the expert (paired episodes)."""
-    base = named.get("expert")
+def difference_note(named: dict[str, list[dict]]) -> str:
+    """Success difference of each policy against the expert on the same episodes, with the
+    paired 95% interval (``eval.summary.paired_rows``, group ``all``)."""
+    base = named.get(BASELINE)
     if not base:
         return ""
     out = []
     for name, res in named.items():
-        if name == "expert":
+        if name == BASELINE:
             continue
-        wins = sum(r.success and not b.success for r, b in zip(res, base, strict=True))
-        losses = sum(b.success and not r.success for r, b in zip(res, base, strict=True))
-        n = len(base)
-        diffs = [int(r.success) - int(b.success) for r, b in zip(res, base, strict=True)]
-        d = sum(diffs) / n
-        sd = (sum((x - d) ** 2 for x in diffs) / max(n - 1, 1)) ** 0.5
-        half = 1.96 * sd / n**0.5
+        rows = [r for r in paired_rows(res, base) if r["group"] == "all"]
+        if not rows:
+            out.append(f"- {name} - {BASELINE}: no shared episodes")
+            continue
+        r = rows[0]
+        ci = r["success_diff.ci95"]
+        interval = f"[{ci[0]:+.1%}, {ci[1]:+.1%}]" if ci else "- (fewer than 2 episodes)"
         out.append(
-            f"- {name} - expert: {d:+.1%} (paired 95% CI [{d - half:+.1%}, "
-            f"{d + half:+.1%}]; {wins} episodes won, {losses} lost)"
+            f"- {name} - {BASELINE}: {r['success_diff']:+.1%} (paired 95% CI {interval}; "
+            f"{r['a_only']} episodes won, {r['b_only']} lost, {r['pairs']} pairs)"
         )
     return "\n".join(out)
 
 
 def _is_model(path: str) -> bool:
     return (Path(path) / CONFIG_NAME).exists() or Path(path).is_file()
+
+
+def parse_policies(p: argparse.ArgumentParser, items: list[str]) -> dict[str, dict[str, str]]:
+    """name -> assignment of each ``--policy NAME=PATH[+PATH]`` (``p.error`` if bad)."""
+    out = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        parts = path.split("+") if sep else []
+        if not name or not parts or not all(_is_model(x) for x in parts):
+            p.error(
+                f"--policy expects NAME=PATH (or NAME=PATH+PATH, one trained policy per agent) "
+                f"of run or model directories, got {item!r}"
+            )
+        learners = [learner_of(x) for x in parts]
+        if len(set(learners)) != len(learners):
+            p.error(f"--policy {item!r}: two policies for the same agent ({learners})")
+        if name in out or name == BASELINE:
+            p.error(f"--policy {item!r}: the name {name!r} is taken")
+        try:
+            out[name] = assignment_of(path)
+        except PolicyError as exc:
+            p.error(f"--policy {item!r}: {exc}")
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -119,26 +147,23 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", help="directory for episodes.jsonl and summary.md")
     args = p.parse_args(argv)
-    jobs = [] if args.no_expert else [("expert", None, args.suite, args.episodes, args.seed)]
-    for item in args.policy:
-        name, sep, path = item.partition("=")
-        parts = path.split("+") if sep else []
-        if not parts or not all(_is_model(x) for x in parts):
-            p.error(
-                f"--policy expects NAME=PATH (or NAME=PATH+PATH, one trained policy per agent) "
-                f"of run or model directories, got {item!r}"
-            )
-        learners = [learner_of(x) for x in parts]
-        if len(set(learners)) != len(learners):
-            p.error(f"--policy {item!r}: two policies for the same agent ({learners})")
-        jobs.append((name, path, args.suite, args.episodes, args.seed))
-    if args.workers > 1:
-        with mp.get_context("spawn").Pool(min(args.workers, len(jobs))) as pool:
-            results = pool.map(run_policy, jobs)
-    else:
-        results = [run_policy(j) for j in jobs]
-    named = {j[0]: r for j, r in zip(jobs, results, strict=True)}
-    sources = {j[0]: j[1] or "agents.expert" for j in jobs}
+    if args.episodes < 1 or args.seed < 0 or args.workers < 1:
+        p.error("--episodes and --workers must be >= 1, --seed >= 0")
+    teams = {} if args.no_expert else {BASELINE: assignment_of(None)}
+    teams |= parse_policies(p, args.policy)
+    sources = {BASELINE: "agents.expert"} | dict(x.partition("=")[::2] for x in args.policy)
+    torch.set_num_threads(1)
+    from train.envs import make_parallel_env
+
+    try:
+        for assignment in teams.values():
+            preflight(assignment, make_parallel_env)
+    except PolicyError as exc:
+        p.error(str(exc))
+    named = {
+        name: run_policy(a, args.suite, args.episodes, args.seed, args.workers)
+        for name, a in teams.items()
+    }
     text = (
         f"suite {args.suite}, {args.episodes} episodes, suite seed {args.seed}\n\n"
         + table(named, sources)
@@ -154,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         with (out / "episodes.jsonl").open("w") as f:
             for name, res in named.items():
                 for r in res:
-                    f.write(json.dumps({"policy": name, **dataclasses.asdict(r)}) + "\n")
+                    f.write(json.dumps({"policy": name, **r}) + "\n")
     return 0
 
 

@@ -8,15 +8,15 @@ A run is described by one ``TrainConfig``. It is built from the defaults, then a
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from agents.residual.gate import GateParams
 from agents.sb3 import ALGOS, MODES
-from hetswarm_marl.config import RewardConfig
-from hetswarm_marl.wrappers.gate import GateParams
+from hetswarm_marl.config import RewardConfig, read_data_file
+from train.hyper import check_hyper
 
 LEARNERS = ("drone_0", "rover_0")
 FEATURES = ("full", "threat")
@@ -58,8 +58,39 @@ DEFAULT_HYPER: dict[str, dict[str, Any]] = {
 
 
 def _one_of(value: Any, valid: tuple, name: str) -> None:
-    if value not in valid:
-        raise ValueError(f"unknown {name} {value!r}; valid: {list(valid)}")
+    if not isinstance(value, str) or value not in valid:
+        raise ValueError(f"unknown {name} {_short(value)}; valid: {list(valid)}")
+
+
+def _short(value: Any) -> str:
+    """``repr`` cut to a bounded length, for error messages."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _positive_int(value: Any, name: str) -> None:
+    if not _is_int(value) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {_short(value)}")
+
+
+def _boolean(value: Any, name: str) -> None:
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false, got {_short(value)}")
+
+
+def _finite(value: Any, name: str, low: float = -math.inf, strict: bool = False) -> None:
+    ok = _is_number(value) and math.isfinite(value) and (value > low if strict else value >= low)
+    if not ok:
+        bound = f"{'>' if strict else '>='} {low}" if low > -math.inf else "finite"
+        raise ValueError(f"{name} must be a number {bound}, got {_short(value)}")
 
 
 @dataclass(frozen=True)
@@ -76,21 +107,27 @@ class EnvSection:
     """Overrides of the env's ``RewardConfig`` for training, e.g. ``{link: 0.0, time: 0.0}``
     (the env defaults weigh the rover's link and the time so heavily over a 30 s episode
     that a success can score below an early collision)."""
+    history: int = 1
+    """Observations the learner sees per decision (frame stack, ``agents.imitation.history``;
+    replace mode only): the expert it imitates is stateful (link hysteresis, escape timers)."""
 
     def reward_config(self) -> RewardConfig:
         return dataclasses.replace(RewardConfig(), **self.reward_weights)
 
     def __post_init__(self) -> None:
-        if int(self.action_repeat) != self.action_repeat or self.action_repeat < 1:
-            raise ValueError(f"env.action_repeat must be an integer >= 1, got {self.action_repeat}")
+        _positive_int(self.action_repeat, "env.action_repeat")
         _one_of(self.reward, ("agent", "team"), "env.reward")
         valid = tuple(f.name for f in dataclasses.fields(RewardConfig))
+        if not isinstance(self.reward_weights, dict):
+            raise ValueError(
+                f"env.reward_weights must be a mapping, got {_short(self.reward_weights)}"
+            )
         for k, v in self.reward_weights.items():
             _one_of(k, valid, "env.reward_weights key")
-            if not isinstance(v, int | float) or isinstance(v, bool):
-                raise ValueError(f"env.reward_weights.{k} must be a number, got {v!r}")
-        if self.time_limit_s is not None and self.time_limit_s <= 0:
-            raise ValueError("env.time_limit_s must be positive or null")
+            _finite(v, f"env.reward_weights.{k}")
+        if self.time_limit_s is not None:
+            _finite(self.time_limit_s, "env.time_limit_s", 0.0, strict=True)
+        _positive_int(self.history, "env.history")
 
 
 @dataclass(frozen=True)
@@ -102,14 +139,14 @@ class ResidualSection:
     """Append the expert's action to the learner's observation."""
     features: str = "full"
     """What the learner observes: ``full`` (the agent's observation, plus the expert's action
-    with ``include_base_action``) or ``threat`` (``hetswarm_marl.wrappers.threat_view``: a
+    with ``include_base_action``) or ``threat`` (``agents.residual.threat_view``: a
     compact goal-frame view of the fast obstacles; a drone's correction is then in that frame
     too)."""
     zero_init: bool = False
     """Start from a zero correction (the actor's output layer zeroed): the untrained policy
     is the expert. Off by default only so the shipped models' recorded runs reproduce."""
     gate: bool = False
-    """Decide only while a fast obstacle is close (``hetswarm_marl.wrappers.gate``); the
+    """Decide only while a fast obstacle is close (``agents.residual.gate``); the
     expert's action is executed unchanged otherwise."""
     gate_min_speed: float = 0.35
     """Gate: obstacle speed (m/s) that counts as a threat."""
@@ -117,15 +154,12 @@ class ResidualSection:
     """Gate: surface distance (m) within which a threat opens it."""
 
     def __post_init__(self) -> None:
-        if not self.scale > 0:
-            raise ValueError(f"residual.scale must be > 0, got {self.scale}")
+        _finite(self.scale, "residual.scale", 0.0, strict=True)
         _one_of(self.features, FEATURES, "residual.features")
-        if not self.gate_min_speed >= 0:
-            raise ValueError(f"residual.gate_min_speed must be >= 0, got {self.gate_min_speed}")
-        if not self.gate_max_distance > 0:
-            raise ValueError(
-                f"residual.gate_max_distance must be > 0, got {self.gate_max_distance}"
-            )
+        for name in ("include_base_action", "zero_init", "gate"):
+            _boolean(getattr(self, name), f"residual.{name}")
+        _finite(self.gate_min_speed, "residual.gate_min_speed", 0.0)
+        _finite(self.gate_max_distance, "residual.gate_max_distance", 0.0, strict=True)
 
     def gate_params(self) -> GateParams:
         return GateParams(self.gate_min_speed, self.gate_max_distance)
@@ -139,6 +173,11 @@ class NormalizeSection:
     reward: bool = True
     clip_obs: float = 10.0
 
+    def __post_init__(self) -> None:
+        _boolean(self.obs, "normalize.obs")
+        _boolean(self.reward, "normalize.reward")
+        _finite(self.clip_obs, "normalize.clip_obs", 0.0, strict=True)
+
 
 @dataclass(frozen=True)
 class EvalSection:
@@ -151,6 +190,15 @@ class EvalSection:
     """Suite seed of the validation episodes (training layouts come from the env's own RNG)."""
     time_limit_s: float | None = None
     """Override of the validation episodes' time limit (s), for quick tests."""
+
+    def __post_init__(self) -> None:
+        if not _is_int(self.every) or self.every < 0:
+            raise ValueError(f"eval.every must be an integer >= 0, got {_short(self.every)}")
+        _positive_int(self.episodes, "eval.episodes")
+        if not _is_int(self.seed) or self.seed < 0:
+            raise ValueError(f"eval.seed must be an integer >= 0, got {_short(self.seed)}")
+        if self.time_limit_s is not None:
+            _finite(self.time_limit_s, "eval.time_limit_s", 0.0, strict=True)
 
 
 @dataclass(frozen=True)
@@ -176,6 +224,9 @@ class TrainConfig:
     partners: dict[str, str] = field(default_factory=dict)
     """Trained policies (run or model paths) driving other agents, e.g. ``{drone_0:
     models/gated-residual-drone}``; agents not listed run the expert."""
+    init_from: str | None = None
+    """A replace model folder (e.g. a clone from ``python -m train.imitate``) whose policy
+    weights and observation statistics start a fresh run (``agents.imitation.warm_start``)."""
     env: EnvSection = field(default_factory=EnvSection)
     residual: ResidualSection = field(default_factory=ResidualSection)
     normalize: NormalizeSection = field(default_factory=NormalizeSection)
@@ -186,12 +237,33 @@ class TrainConfig:
         _one_of(self.mode, MODES, "mode")
         _one_of(self.learner, LEARNERS, "learner agent")
         _one_of(self.suite, SUITES, "suite")
-        if self.steps < 1 or self.checkpoint_every < 1:
-            raise ValueError("steps and checkpoint_every must be >= 1")
+        for name in ("steps", "checkpoint_every", "torch_threads"):
+            _positive_int(getattr(self, name), name)
+        if not _is_int(self.seed) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {_short(self.seed)}")
+        if self.max_minutes is not None and not (
+            _is_number(self.max_minutes) and 0 < self.max_minutes < math.inf
+        ):
+            raise ValueError(
+                f"max_minutes must be a positive number or null, got {_short(self.max_minutes)}"
+            )
+        if not isinstance(self.out, str) or not self.out:
+            raise ValueError(f"out must be a directory path, got {_short(self.out)}")
+        if not isinstance(self.partners, dict):
+            raise ValueError(
+                f"partners must be a mapping agent -> path, got {_short(self.partners)}"
+            )
+        check_hyper(self.algo, self.hyper)
+        if self.mode == "residual" and self.env.history > 1:
+            raise ValueError("env.history > 1 is for replace mode (a residual sees the expert)")
         for agent, path in (self.partners or {}).items():
             _one_of(agent, tuple(a for a in LEARNERS if a != self.learner), "partners agent")
             if not isinstance(path, str) or not Path(path).exists():
                 raise ValueError(f"partners.{agent}: no run or model at {path!r}")
+        if self.init_from is not None and (
+            not isinstance(self.init_from, str) or not Path(self.init_from).exists()
+        ):
+            raise ValueError(f"init_from: no model folder at {_short(self.init_from)}")
 
     def hyperparameters(self) -> dict[str, Any]:
         """SB3 constructor arguments: the algorithm's defaults updated by ``hyper``."""
@@ -222,9 +294,12 @@ class TrainConfig:
             if k in RECORD_KEYS:
                 continue
             if k in sections:
-                v = _section(sections[k], v or {}, f"{where}: {k}")
+                v = _section(sections[k], {} if v is None else v, f"{where}: {k}")
             built[k] = v
-        return cls(**built)
+        try:
+            return cls(**built)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from exc
 
 
 RECORD_KEYS = frozenset({"expert_digest", "versions"})
@@ -232,6 +307,8 @@ RECORD_KEYS = frozenset({"expert_digest", "versions"})
 
 
 def _section(cls: type, values: dict[str, Any], where: str) -> Any:
+    if not isinstance(values, dict):
+        raise ValueError(f"{where}: expected a mapping, got {_short(values)}")
     known = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(values) - known)
     if unknown:
@@ -243,7 +320,10 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"config file {path} does not exist")
-    raw = yaml.safe_load(path.read_text()) or {}
+    try:  # size, nesting and alias limits as for scenario files; plain data only
+        raw = read_data_file(path, "training config") or {}
+    except ValueError as exc:
+        raise ValueError(f"config file {path}: not a readable YAML file ({exc})") from exc
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: expected a mapping")
     return raw

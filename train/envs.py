@@ -16,13 +16,12 @@ import gymnasium as gym
 import numpy as np
 
 import hetswarm_marl
-from agents.expert import make_expert_team
+from agents.imitation.history import HistoryObservation
+from agents.residual import GatedRepeat, ResidualActionWrapper, ThreatGate, ThreatView
 from hetswarm_marl.scenarios.generator import family_config, generate_scenario
 from hetswarm_marl.scenarios.spec import ScenarioSpec
 from hetswarm_marl.scenarios.suites import FAILURE_RATIOS, get_suite
-from hetswarm_marl.wrappers import ActionRepeat, ResidualActionWrapper, SingleAgentEnv
-from hetswarm_marl.wrappers.gate import GatedRepeat, ThreatGate
-from hetswarm_marl.wrappers.threat_view import ThreatView
+from hetswarm_marl.wrappers import ActionRepeat, SingleAgentEnv
 from train.config import TrainConfig
 
 log = logging.getLogger(__name__)
@@ -57,12 +56,12 @@ def make_parallel_env(cfg: TrainConfig | None = None) -> Any:
 def make_team(cfg: TrainConfig, env: Any) -> dict[str, Any]:
     """One policy per agent: the expert, except ``cfg.partners`` (trained policies, loaded).
     The learner's entry is its expert (the base of a residual)."""
-    from agents.sb3 import load_policy
+    from eval.policies import build_team
+    from train.evaluate import validation_assignment
 
-    team = make_expert_team(env)
-    for agent, path in cfg.partners.items():
-        team[agent] = load_policy(path, env, agent)
-    return team
+    assignment = validation_assignment(cfg, env.possible_agents)
+    assignment[cfg.learner] = "expert"  # the base of a residual, the teacher of a clone
+    return build_team(env, assignment, None, cfg.seed)
 
 
 def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
@@ -85,6 +84,8 @@ def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
         view = GatedRepeat(view, gate, cfg.env.action_repeat)
     elif cfg.env.action_repeat > 1:
         view = ActionRepeat(view, cfg.env.action_repeat)
+    if cfg.env.history > 1:
+        view = HistoryObservation(view, cfg.env.history)
     if monitor:
         from stable_baselines3.common.monitor import Monitor
 

@@ -1,9 +1,12 @@
 """Run directories: create a new run, resume an existing one, or refuse clearly.
 
 Layout of ``<out>/``: ``config.yaml`` (resolved), ``checkpoints/ckpt_<n>_steps.zip`` (+
-``ckpt_vecnormalize_<n>_steps.pkl``, SAC/TD3 also the replay buffer), ``best/`` (best on the
-validation seeds), ``model.zip`` + ``vecnormalize.pkl`` (end of training), ``eval.csv``
-(learning curve), ``logs/`` (TensorBoard and CSV).
+``ckpt_vecnormalize_<n>_steps.npz`` and ``.pkl``, SAC/TD3 also the replay buffer), ``best/``
+(best on the validation seeds), ``model.zip`` + ``vecnormalize.npz`` + ``vecnormalize.pkl`` (end
+of training), ``eval.csv`` (learning curve) and
+``learning_curve.png``, ``logs/`` (TensorBoard and CSV). The ``.npz``
+statistics are what ``agents.sb3.load_policy`` reads (no pickle); the pickled ``.pkl`` serve
+``--resume`` (SB3's ``VecNormalize.load``) and SB3's own tools.
 """
 
 from __future__ import annotations
@@ -38,7 +41,11 @@ def plan_run(cfg: TrainConfig, resume: bool) -> RunPlan:
     """Decide fresh start or resume; never touches an existing run without ``resume``."""
     out = Path(cfg.out)
     cfg_file = out / CONFIG_NAME
-    if not out.exists() or (out.is_dir() and not any(out.iterdir())):
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"run directory {out} is a file, not a directory")
+    if not out.exists() or not any(out.iterdir()):
+        if resume:
+            raise RunDirError(f"cannot resume {out}: there is no run there (no {CONFIG_NAME})")
         return RunPlan(out, cfg, None)
     if not resume:
         raise RunDirError(

@@ -10,7 +10,7 @@ from typing import Any
 import torch
 
 from agents.sb3 import MODEL_NAME, STATS_NAME, algo_class, expert_digest, stats_for
-from train.callbacks import HeldOutEval, WallClockLimit
+from train.callbacks import Checkpoints, HeldOutEval, WallClockLimit, save_model
 from train.config import TrainConfig
 from train.envs import make_vec_env
 from train.rundir import RunPlan, plan_run, write_config
@@ -49,7 +49,8 @@ def zero_last_layer(model: Any) -> None:
 
 
 def build_model(plan: RunPlan, venv: Any) -> Any:
-    """A fresh SB3 model, or the checkpoint of a resumed run bound to ``venv``."""
+    """A fresh SB3 model (started from ``cfg.init_from``'s policy if set), or the checkpoint
+    of a resumed run bound to ``venv``."""
     cfg = plan.config
     cls = algo_class(cfg.algo)
     if plan.checkpoint is None:
@@ -58,6 +59,20 @@ def build_model(plan: RunPlan, venv: Any) -> Any:
         )
         if cfg.mode == "residual" and cfg.residual.zero_init:
             zero_last_layer(model)
+        if cfg.init_from is not None:
+            from agents.imitation.warm_start import init_from_model
+
+            history = cfg.env.history
+            repeat = cfg.env.action_repeat
+            init_from_model(
+                model,
+                venv,
+                cfg.init_from,
+                algo=cfg.algo,
+                learner=cfg.learner,
+                action_repeat=repeat,
+                history=history,
+            )
         return model
     model = cls.load(str(plan.checkpoint), env=venv, device="cpu")
     buffer = plan.checkpoint.with_name(
@@ -71,17 +86,17 @@ def build_model(plan: RunPlan, venv: Any) -> Any:
 
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
     """Run (or resume) training as configured; returns the run directory."""
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.logger import configure
 
     torch.set_num_threads(cfg.torch_threads)
     plan = plan_run(cfg, resume)
     out = plan.out
-    if plan.checkpoint is None:
-        write_config(out, cfg, record())
-    stats = stats_for(plan.checkpoint) if plan.checkpoint is not None else None
+    stats = stats_for(plan.checkpoint, ".pkl") if plan.checkpoint is not None else None
     venv = make_vec_env(cfg, str(stats) if stats else None)
     model = build_model(plan, venv)
+    if plan.checkpoint is None:  # only once the model is built: a failed start leaves no run
+        write_config(out, cfg, record())
     remaining = cfg.steps - model.num_timesteps
     model.set_logger(configure(str(out / "logs"), ["csv", "tensorboard"]))
     evaluator = HeldOutEval(cfg, out)
@@ -93,7 +108,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         venv.close()
         return out
     callbacks = [
-        CheckpointCallback(
+        Checkpoints(
             cfg.checkpoint_every,
             str(out / "checkpoints"),
             name_prefix="ckpt",
@@ -116,11 +131,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
 
 def finish(model: Any, venv: Any, out: Path, cfg: TrainConfig, evaluator: HeldOutEval) -> None:
     """Final model, statistics and checkpoint (so a longer resume continues from here)."""
-    model.save(out / MODEL_NAME)
-    venv.save(str(out / STATS_NAME))
+    save_model(model, out / MODEL_NAME, venv, out / STATS_NAME)
     n = model.num_timesteps
-    model.save(out / "checkpoints" / f"ckpt_{n}_steps.zip")
-    venv.save(str(out / "checkpoints" / f"ckpt_vecnormalize_{n}_steps.pkl"))
+    ckpt = out / "checkpoints"
+    save_model(model, ckpt / f"ckpt_{n}_steps.zip", venv, ckpt / f"ckpt_vecnormalize_{n}_steps.npz")
     if cfg.algo != "ppo":
         model.save_replay_buffer(str(out / "checkpoints" / f"ckpt_replay_buffer_{n}_steps.pkl"))
     if cfg.eval.every:

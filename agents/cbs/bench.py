@@ -1,11 +1,13 @@
 """Planning-time benchmark of the CBS baseline (no simulation).
 
     python -m agents.cbs.bench                       # paper-static suite, 0.1 m, 1 drone + 1 rover
-    python -m agents.cbs.bench --drones 2 --rovers 2 --resolution 0.05
+    python -m agents.cbs.bench --drones 2 --rovers 2 --set grid.resolution=0.05
+    python -m agents.cbs.bench --profile paper       # the paper's CBS setup
 
-For every scenario and layer: wall-clock time of rasterising + planning, grid path length,
-shortcut (tracked) path length, and the smallest centre-to-surface clearance to the obstacles
-that layer must avoid, along the grid path and along the shortcut path.
+For every scenario and layer: wall-clock time of rasterising + planning, the obstacle margin in
+use (smaller than the profile's when the fallback shrank it), grid path length, shortcut
+(tracked) path length, and the smallest centre-to-surface clearance to the obstacles that layer
+must avoid, along the grid path and along the shortcut path.
 """
 
 from __future__ import annotations
@@ -14,15 +16,14 @@ import argparse
 import logging
 import math
 import time
-from dataclasses import replace
 
 import numpy as np
 
-from agents.cbs.grid import GridParams
-from agents.cbs.layer import LayerParams, LayerPlanner
+from agents.cbs.layer import LayerPlanner
+from agents.cbs.params import TeamParams
 from agents.cbs.planner import AgentTask
+from agents.cbs.profiles import PROFILES, resolve_profile
 from agents.cbs.smoothing import path_length
-from agents.cbs.team import TeamParams
 from hetswarm_marl.scenarios.spec import ScenarioSpec, surface_distance
 from hetswarm_marl.scenarios.suites import get_suite
 from hetswarm_marl.scenarios.team import expand_team
@@ -34,6 +35,7 @@ HEADER = (
     "layer",
     "agent",
     "res m",
+    "margin m",
     "plan ms",
     "grid path m",
     "tracked path m",
@@ -76,9 +78,7 @@ def bench_scenario(
     }
     rows = []
     for layer, (tasks, sep) in layers.items():
-        lp = LayerParams(
-            params.grid, replace(params.cbs, separation_m=sep), params.tracker, params.sweep_s
-        )
+        lp = params.layer(sep)
         t0 = time.perf_counter()
         planner = LayerPlanner(spec, layer, tasks, lp)
         ms = (time.perf_counter() - t0) * 1e3
@@ -92,6 +92,7 @@ def bench_scenario(
                     layer,
                     task.name,
                     params.grid.resolution,
+                    planner.margin,
                     ms,
                     path_length(grid_path),
                     path_length(tracked),
@@ -104,7 +105,8 @@ def bench_scenario(
 
 def format_table(rows: list[tuple]) -> str:
     cells = [HEADER] + [
-        (r[0], r[1], r[2], f"{r[3]:g}", f"{r[4]:.0f}", *(f"{v:.2f}" for v in r[5:])) for r in rows
+        (r[0], r[1], r[2], f"{r[3]:g}", f"{r[4]:.2f}", f"{r[5]:.0f}", *(f"{v:.2f}" for v in r[6:]))
+        for r in rows
     ]
     widths = [max(len(str(c[k])) for c in cells) for k in range(len(HEADER))]
     lines = [" | ".join(str(c[k]).ljust(widths[k]) for k in range(len(HEADER))) for c in cells]
@@ -115,16 +117,33 @@ def format_table(rows: list[tuple]) -> str:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--suite", default="paper-static")
-    ap.add_argument("--resolution", type=float, default=GridParams().resolution)
+    ap.add_argument("--profile", choices=PROFILES, default="default")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a parameter by dotted name, e.g. grid.resolution=0.05 (repeatable)",
+    )
     ap.add_argument("--drones", type=int, default=1)
     ap.add_argument("--rovers", type=int, default=1)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    params = TeamParams(grid=replace(GridParams(), resolution=args.resolution))
+    try:
+        params = resolve_profile(args.profile, dict(_assignment(a) for a in args.set))
+    except ValueError as exc:
+        ap.error(str(exc))
     rows = []
     for spec in get_suite(args.suite):
         rows.extend(bench_scenario(spec, args.drones, args.rovers, params))
     log.info("%s", format_table(rows))
+
+
+def _assignment(text: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep:
+        raise ValueError(f"--set expects NAME=VALUE, got {text!r}")
+    return name.strip(), value
 
 
 if __name__ == "__main__":

@@ -38,6 +38,25 @@ class TrackerParams:
     replan_period_s: float = 1.0
     """Dynamic scenarios: seconds between replans from the obstacles' current positions."""
 
+    def __post_init__(self) -> None:
+        for name in ("cruise_speed", "lookahead_m", "goal_gain", "replan_period_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(
+                    f"TrackerParams.{name} must be positive, got {getattr(self, name)}"
+                )
+        for name in ("stop_radius_m", "heading_gain", "turn_in_place_rad", "altitude_gain"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"TrackerParams.{name} must be >= 0, got {getattr(self, name)}")
+        if not self.schedule_lead_s >= 0:
+            raise ValueError(
+                f"TrackerParams.schedule_lead_s must be >= 0, got {self.schedule_lead_s}"
+            )
+        if not self.resume_radius_m >= self.stop_radius_m:
+            raise ValueError(
+                "TrackerParams.resume_radius_m must be >= stop_radius_m, got "
+                f"{self.resume_radius_m} < {self.stop_radius_m}"
+            )
+
 
 def drone_velocity(
     pos: np.ndarray, target: np.ndarray, to_goal: float, p: TrackerParams

@@ -15,18 +15,31 @@ import numpy as np
 
 from agents.cbs.grid import OccupancyGrid
 
+CONNECTIVITY_2D = (4, 8)
+CONNECTIVITY_3D = (6, 10, 26)
+
 
 class GridGraph:
-    """8-connected (2D) or 26-/10-connected (3D) moves on a padded occupancy grid."""
+    """8- or 4-connected (2D), 26-, 10- or 6-connected (3D) moves on a padded occupancy grid."""
 
     def __init__(
-        self, grid: OccupancyGrid, connectivity_3d: int = 26, corner_cutting: bool = False
+        self,
+        grid: OccupancyGrid,
+        connectivity_3d: int = 26,
+        corner_cutting: bool = False,
+        connectivity_2d: int = 8,
     ):
-        if grid.ndim == 3 and connectivity_3d not in (10, 26):
-            raise ValueError(f"connectivity_3d must be 10 or 26, got {connectivity_3d}")
+        if grid.ndim == 3 and connectivity_3d not in CONNECTIVITY_3D:
+            raise ValueError(
+                f"connectivity_3d must be one of {CONNECTIVITY_3D}, got {connectivity_3d}"
+            )
+        if grid.ndim == 2 and connectivity_2d not in CONNECTIVITY_2D:
+            raise ValueError(
+                f"connectivity_2d must be one of {CONNECTIVITY_2D}, got {connectivity_2d}"
+            )
         self.grid = grid
         self.ndim = grid.ndim
-        self.connectivity = 8 if grid.ndim == 2 else connectivity_3d
+        self.connectivity = connectivity_2d if grid.ndim == 2 else connectivity_3d
         padded = np.pad(grid.occupied, 1, constant_values=True)
         self.padded_shape = tuple(int(n) for n in padded.shape)
         self.size = int(padded.size)
@@ -52,6 +65,8 @@ class GridGraph:
         out = []
         for d in itertools.product((-1, 0, 1), repeat=self.ndim):
             if not any(d):
+                continue
+            if self.connectivity in (4, 6) and sum(map(abs, d)) > 1:
                 continue
             if self.connectivity == 10 and d[2] != 0 and (d[0] or d[1]):
                 continue
@@ -133,7 +148,10 @@ class GridGraph:
                 self.grid.resolution,
                 self.grid.inflation,
             )
-            self._plane = GridGraph(flat, corner_cutting=self.corner_cutting)
+            planar = 4 if self.connectivity == 6 else 8
+            self._plane = GridGraph(
+                flat, corner_cutting=self.corner_cutting, connectivity_2d=planar
+            )
             idx = np.unravel_index(np.arange(self.size), self.padded_shape)
             self._column = idx[0] * self.padded_shape[1] + idx[1]
         gx, gy, _ = self.cell(goal)
@@ -155,9 +173,10 @@ class GridGraph:
         return mask
 
     def _dilate(self, m: np.ndarray) -> np.ndarray:
-        """One flood-fill step. Without corner cutting, diagonal moves connect exactly what
-        face-neighbour moves connect, so a cross-shaped step suffices."""
-        if not self.corner_cutting:
+        """One flood-fill step. Without corner cutting (or without diagonal moves), diagonal
+        moves connect exactly what face-neighbour moves connect, so a cross-shaped step
+        suffices."""
+        if not self.corner_cutting or self.connectivity in (4, 6):
             out = m.copy()
             for ax in range(self.ndim):
                 out |= _shift_or(m, ax)

@@ -9,8 +9,9 @@ Two layers:
   the scenario's flight height.
 
 Cell ``(ix, iy[, iz])`` has its centre at ``(x_min + (ix + 0.5) * res, y_min + (iy + 0.5) * res
-[, z_levels[iz]])``. A cell is occupied when its centre lies within the inflation distance of an
-obstacle's surface or of the arena's boundary.
+[, z_levels[iz]])``. A cell is occupied when its centre lies within the inflation distance
+(robot radius + margin) of an obstacle's surface, or within the boundary inflation (robot radius
++ ``boundary_margin``, default the margin) of the arena's edges.
 """
 
 from __future__ import annotations
@@ -35,7 +36,13 @@ class GridParams:
     resolution: float = 0.1
     """Cell edge length (m)."""
     margin: float = 0.08
-    """Extra clearance added to the robot radius when inflating obstacles (m)."""
+    """Extra clearance added to the robot radius when inflating obstacles (m); the ground layer's,
+    and the air layer's unless ``air_margin`` is set."""
+    air_margin: float | None = None
+    """Margin of the air layer (m); ``None``: ``margin``."""
+    boundary_margin: float | None = None
+    """Extra clearance to the arena's edges, added to the robot radius (m); ``None``: the
+    layer's obstacle margin."""
     rover_radius: float = ROVER_RADIUS_M
     """Rover body radius used for the ground layer (m)."""
     drone_radius: float = DRONE_RADIUS_M
@@ -52,10 +59,26 @@ class GridParams:
     def __post_init__(self) -> None:
         if not self.resolution > 0:
             raise ValueError(f"GridParams.resolution must be positive, got {self.resolution}")
-        if self.margin < 0 or self.rover_radius < 0 or self.drone_radius < 0:
-            raise ValueError("GridParams.margin, rover_radius and drone_radius must be >= 0")
+        for name in ("margin", "air_margin", "boundary_margin", "rover_radius", "drone_radius"):
+            value = getattr(self, name)
+            if value is not None and not value >= 0:
+                raise ValueError(f"GridParams.{name} must be >= 0, got {value}")
         if not self.z_step > 0:
             raise ValueError(f"GridParams.z_step must be positive, got {self.z_step}")
+
+    def inflation(self, layer: str) -> float:
+        """Distance obstacles are grown by on ``layer`` ("ground" or "air"): radius + margin (m)."""
+        if layer == "ground":
+            return self.rover_radius + self.margin
+        margin = self.margin if self.air_margin is None else self.air_margin
+        return self.drone_radius + margin
+
+    def boundary_inflation(self, layer: str) -> float:
+        """Distance kept from the arena's edges on ``layer`` (m)."""
+        if self.boundary_margin is None:
+            return self.inflation(layer)
+        radius = self.rover_radius if layer == "ground" else self.drone_radius
+        return radius + self.boundary_margin
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,10 +149,10 @@ def ground_grid(
 ) -> OccupancyGrid:
     """2D grid for rovers at time ``t``: tall and low obstacles, inflated."""
     params = params or GridParams()
-    inflation = params.rover_radius + params.margin
+    inflation = params.inflation("ground")
     xs, ys = _centres(spec.arena, params.resolution)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    occ = _boundary(spec.arena, gx, gy, inflation) if params.inflate_boundary else gx < -np.inf
+    occ = _edges(spec.arena, gx, gy, params, "ground")
     for ob in spec.obstacles:
         occ |= _surface_distance(ob, gx, gy, t) <= inflation
     return OccupancyGrid(occ, (spec.arena.x_min, spec.arena.y_min), params.resolution, inflation)
@@ -138,11 +161,11 @@ def ground_grid(
 def air_grid(spec: ScenarioSpec, params: GridParams | None = None, t: float = 0.0) -> OccupancyGrid:
     """3D grid for drones at time ``t``: tall obstacles only, inflated, on altitude levels."""
     params = params or GridParams()
-    inflation = params.drone_radius + params.margin
+    inflation = params.inflation("air")
     levels = altitude_levels(spec, params)
     xs, ys = _centres(spec.arena, params.resolution)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    plane = _boundary(spec.arena, gx, gy, inflation) if params.inflate_boundary else gx < -np.inf
+    plane = _edges(spec.arena, gx, gy, params, "air")
     occ = np.repeat(plane[:, :, None], len(levels), axis=2)
     z = np.asarray(levels)
     for ob in spec.obstacles:
@@ -159,7 +182,7 @@ def altitude_levels(spec: ScenarioSpec, params: GridParams) -> list[float]:
     """Levels ``flight_height + k * z_step`` that lie in ``[z_min, z_max]`` (m), ascending."""
     top = params.z_max
     if top is None:
-        top = spec.arena.z_max - params.drone_radius - params.margin
+        top = spec.arena.z_max - params.inflation("air")
     h = spec.flight_height_m
     below = math.floor((h - params.z_min) / params.z_step + 1e-9)
     above = math.floor((top - h) / params.z_step + 1e-9)
@@ -172,6 +195,15 @@ def _centres(arena: Arena, res: float) -> tuple[np.ndarray, np.ndarray]:
     xs = arena.x_min + (np.arange(nx) + 0.5) * res
     ys = arena.y_min + (np.arange(ny) + 0.5) * res
     return xs, ys
+
+
+def _edges(
+    arena: Arena, gx: np.ndarray, gy: np.ndarray, params: GridParams, layer: str
+) -> np.ndarray:
+    """Cells blocked by the arena's edges (none when ``inflate_boundary`` is off)."""
+    if not params.inflate_boundary:
+        return np.zeros(gx.shape, bool)
+    return _boundary(arena, gx, gy, params.boundary_inflation(layer))
 
 
 def _boundary(arena: Arena, gx: np.ndarray, gy: np.ndarray, inflation: float) -> np.ndarray:

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from agents.cbs.astar import Constraints, SearchStats, space_time_astar
 from agents.cbs.conflicts import Conflict, at, disc, find_conflicts
 from agents.cbs.errors import PlanningBudgetError, PlanningError
-from agents.cbs.graph import GridGraph
+from agents.cbs.graph import CONNECTIVITY_2D, CONNECTIVITY_3D, GridGraph
 from agents.cbs.grid import OccupancyGrid
 
 log = logging.getLogger(__name__)
@@ -37,8 +37,11 @@ class CBSParams:
     """Minimum distance between two agents' centres at every step (m); 0: point agents."""
     wait_cost_m: float | None = None
     """Cost of one wait step (m); ``None``: one cell (the grid resolution)."""
+    connectivity_2d: int = 8
+    """Moves on a 2D grid: 8 (with diagonals) or 4 (axis-aligned only)."""
     connectivity_3d: int = 26
-    """Moves on a 3D grid: 26 (all neighbours) or 10 (8 planar + up + down)."""
+    """Moves on a 3D grid: 26 (all neighbours), 10 (8 planar + up + down) or 6 (axis-aligned
+    only)."""
     corner_cutting: bool = False
     """Allow diagonal moves past occupied cells (``False``: every axis-aligned part of a
     diagonal move must be free too)."""
@@ -48,6 +51,27 @@ class CBSParams:
     """States expanded by one low-level search before giving up."""
     time_budget_s: float = 10.0
     """Wall-clock budget of one planning call (s)."""
+
+    def __post_init__(self) -> None:
+        if self.connectivity_2d not in CONNECTIVITY_2D:
+            raise ValueError(
+                f"CBSParams.connectivity_2d must be one of {CONNECTIVITY_2D}, "
+                f"got {self.connectivity_2d}"
+            )
+        if self.connectivity_3d not in CONNECTIVITY_3D:
+            raise ValueError(
+                f"CBSParams.connectivity_3d must be one of {CONNECTIVITY_3D}, "
+                f"got {self.connectivity_3d}"
+            )
+        if not self.separation_m >= 0:
+            raise ValueError(f"CBSParams.separation_m must be >= 0, got {self.separation_m}")
+        if self.wait_cost_m is not None and not self.wait_cost_m >= 0:
+            raise ValueError(f"CBSParams.wait_cost_m must be >= 0, got {self.wait_cost_m}")
+        for name in ("max_nodes", "max_expansions"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"CBSParams.{name} must be >= 1, got {getattr(self, name)}")
+        if not self.time_budget_s >= 0:
+            raise ValueError(f"CBSParams.time_budget_s must be >= 0, got {self.time_budget_s}")
 
 
 @dataclass(frozen=True)
@@ -100,7 +124,7 @@ def plan_cbs(
     graph = (
         grid
         if isinstance(grid, GridGraph)
-        else GridGraph(grid, params.connectivity_3d, params.corner_cutting)
+        else GridGraph(grid, params.connectivity_3d, params.corner_cutting, params.connectivity_2d)
     )
     t0 = time.monotonic()
     stats = SearchStats(deadline=t0 + params.time_budget_s)

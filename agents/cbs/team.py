@@ -3,14 +3,14 @@ air grid) and a ``CBSPolicy`` per agent."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from agents.cbs.control import TrackerParams
-from agents.cbs.grid import GridParams
-from agents.cbs.layer import LayerParams, LayerPlanner
-from agents.cbs.planner import AgentTask, CBSParams
+from agents.cbs.layer import LayerPlanner
+from agents.cbs.params import TeamParams
+from agents.cbs.planner import AgentTask
+from agents.cbs.profiles import resolve_profile
 from agents.cbs.tracker import CBSPolicy
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs.layout import ObsLayout, drone_layout, rover_layout
@@ -20,34 +20,24 @@ from hetswarm_marl.scenarios.spec import ScenarioSpec
 from hetswarm_marl.scenarios.team import expand_team
 
 
-@dataclass(frozen=True)
-class TeamParams:
-    """Settings of a CBS team."""
-
-    grid: GridParams = GridParams()
-    """Rasterisation of both layers."""
-    cbs: CBSParams = CBSParams()
-    """Search settings (``separation_m`` is replaced per layer by the two fields below)."""
-    tracker: TrackerParams = TrackerParams()
-    """Path following."""
-    rover_separation_m: float = 0.55
-    """Minimum distance between two rovers' centres in the joint plan (m)."""
-    drone_separation_m: float = 0.35
-    """Minimum distance between two drones' centres in the joint plan (m)."""
-    sweep_s: float = 1.0
-    """Dynamic scenarios: block cells obstacles cover this many seconds ahead (s)."""
-
-
 def make_cbs_team(
     env_or_config: Any,
     scenario: ScenarioSpec | str | Path | None = None,
+    profile: str = "default",
+    overrides: Mapping[str, Any] | None = None,
+    *,
     params: TeamParams | None = None,
 ) -> dict[str, CBSPolicy]:
     """Per-agent CBS policies for the env (or ``EnvConfig``) and ``scenario`` (a spec, builtin
-    name or file; default: the env's current scenario). Plans once here; moving obstacles make
-    the layers replan every ``tracker.replan_period_s``. Raises ``PlanningError`` if a layer has
-    no plan."""
-    params = params or TeamParams()
+    name or file; default: the env's current scenario). The settings are the named ``profile``
+    (``agents.cbs.profiles.PROFILES``) with ``overrides`` by dotted parameter name (e.g.
+    ``{"grid.resolution": 0.25}``), or ``params`` as given. Plans once here; moving obstacles
+    make the layers replan every ``tracker.replan_period_s``. Raises ``PlanningError`` if a
+    layer has no plan, ``ValueError`` for an unknown profile or parameter."""
+    if params is None:
+        params = resolve_profile(profile, overrides)
+    elif profile != "default" or overrides:
+        raise ValueError("make_cbs_team: give params, or profile and overrides, not both")
     cfg: EnvConfig = getattr(env_or_config, "config", env_or_config)
     spec = expand_team(_resolve(env_or_config, cfg, scenario), cfg.n_drones, cfg.n_rovers)
     h = spec.flight_height_m
@@ -56,8 +46,8 @@ def make_cbs_team(
     ]
     rovers = [AgentTask(f"rover_{i}", a.start, a.goal) for i, a in enumerate(spec.rovers)]
     layers = {
-        "air": LayerPlanner(spec, "air", drones, _layer(params, params.drone_separation_m)),
-        "ground": LayerPlanner(spec, "ground", rovers, _layer(params, params.rover_separation_m)),
+        "air": LayerPlanner(spec, "air", drones, params.layer(params.drone_separation_m)),
+        "ground": LayerPlanner(spec, "ground", rovers, params.layer(params.rover_separation_m)),
     }
     out: dict[str, CBSPolicy] = {}
     hz = float(cfg.sim.ctrl_hz)
@@ -70,10 +60,6 @@ def make_cbs_team(
             task.name, _layout(env_or_config, cfg, spec, task.name), layers["ground"], cfg.rover, hz
         )
     return out
-
-
-def _layer(p: TeamParams, separation: float) -> LayerParams:
-    return LayerParams(p.grid, replace(p.cbs, separation_m=separation), p.tracker, p.sweep_s)
 
 
 def _resolve(env: Any, cfg: EnvConfig, scenario) -> ScenarioSpec:

@@ -2,10 +2,12 @@
 
 ``F_total = F_att + F_rep`` with ``F_att = k_att`` toward the goal and, for every obstacle
 closer than ``d_safe``, ``F_rep = k_rep * (1/d_o - 1/d_safe)`` away from the obstacle's nearest
-surface point. As in the paper group's public code, each force acts along a unit vector and the
-sum is clipped to ``force_clip``; the clipped force, scaled by ``cruise_speed / force_clip``, is
-the desired planar velocity. It is re-evaluated every control step from the current observation,
-so moving obstacles are handled by replanning (paper, section III-D).
+surface point. As in the paper group's public code, each force acts along a unit vector. The
+force gives the desired planar velocity: ``F_total * cruise_speed / k_att`` (the attraction alone
+gives the cruise speed; where repulsion adds along the way the drone moves faster, as the paper
+reports near obstacles), the force clipped to ``force_clip`` first (so the speed to
+``cruise_speed * force_clip / k_att``). It is re-evaluated every control step from the current
+observation, so moving obstacles are handled by replanning (paper, section III-D).
 
 Everything here works on plain floats: one evaluation costs a few microseconds.
 """
@@ -36,11 +38,13 @@ class APFParams:
     this exert no force."""
     d_min: float = 0.05
     """Surface distance (m) below which the repulsion stops growing, so it stays bounded."""
-    force_clip: float = 1.5
-    """Largest magnitude of the total force (force units)."""
+    force_clip: float = 3.0
+    """Largest magnitude of the total force (force units): with ``k_att`` 1.5 the commanded
+    speed tops out at twice the cruise speed (0.7 m/s). ``force_clip = k_att`` gives the old
+    saturated law (never faster than the cruise speed)."""
     cruise_speed: float = 0.35
-    """Planar speed (m/s) commanded at the clipped force; the paper's agents cruise at
-    0.3-0.4 m/s."""
+    """Planar speed (m/s) commanded at the attraction alone (force ``k_att``); the paper's
+    agents cruise at 0.3-0.4 m/s."""
     goal_slow_radius: float = 0.6
     """Within this distance (m) of the goal the attraction shrinks linearly (``k_att * d_g``
     regime of eq. 1), so the drone settles on the goal instead of orbiting it."""

@@ -12,7 +12,8 @@ obstacles are checked over a shorter horizon, so an evasion does not run into th
 tabulated once in the body frame.
 
 ``brake``: limits the forward speed toward a static obstacle in the rover's way, so it cannot
-drive its corners into it while turning toward a deflected aim point.
+drive its corners into it while turning toward a deflected aim point. ``turn_guard``: no turning
+with a corner against a static obstacle (``BrakeParams.turn_guard``, switchable on its own).
 """
 
 from __future__ import annotations
@@ -236,7 +237,9 @@ class BrakeParams:
     """Last-resort speed limit of the rover toward nearby obstacles (not in the paper)."""
 
     enabled: bool = True
-    """Off = no braking layer."""
+    """Off = no braking layer (``brake``)."""
+    turn_guard: bool = True
+    """Off = no turn guard (``turn_guard``): a separate addition."""
     stop_distance: float = 0.25
     """Centre-to-surface distance (m) at which the rover may no longer close in: beyond its
     0.22 m corner radius, so it can still turn in place there."""
@@ -297,7 +300,7 @@ def turn_guard(
     """Command ``(v, w)`` without turning while a static obstacle is within ``turn_clearance``:
     the rover backs away from one ahead, drives on from one behind, and keeps going straight
     past one beside it."""
-    if not p.enabled or w == 0.0:
+    if not p.turn_guard or w == 0.0:
         return v, w
     for ob in obstacles:
         if abs(ob.vx) + abs(ob.vy) > p.moving_speed:

@@ -41,9 +41,20 @@ Reward (weights in ``RewardConfig``)
 Termination and truncation (shared by the team)
     terminated: "goal" (every agent within ``goal_tolerance_m``), "collision", "out_of_arena",
     "link_broken" (only with ``link_break_m``). truncated: "time_limit" (``time_limit_s``).
-    Never both. ``infos[agent]["termination_reason"]`` says which; infos also carry position,
-    velocity, min_clearance (centre-to-surface, m), collided_with, at_goal, goal_distance,
-    link_length.
+    Never both. ``infos[agent]["termination_reason"]`` says which, as an int code.
+
+Infos (numbers only, the same keys ``hetswarm_marl.INFO_KEYS`` at reset and at every step)
+    ``termination_reason``: code, ``hetswarm_marl.TERMINATION_REASONS[code]`` is its name
+    (0 ``None``: the episode goes on, 1 goal, 2 collision, 3 out_of_arena, 4 link_broken,
+    5 time_limit); ``collided_with``: code of what the agent touched this step,
+    ``hetswarm_marl.COLLISION_KINDS[code]`` (0 ``None``: nothing, 1 tall, 2 low, 3 drone,
+    4 rover, 5 ground); ``hetswarm_marl.termination_reason_name(code)`` and
+    ``collision_kind_name(code)`` decode them (ValueError for an unknown code).
+    ``t`` (s); ``position``, ``velocity`` ((3,) float arrays, m, m/s); ``goal_distance`` (m);
+    ``at_goal`` (0/1); ``min_clearance`` (centre-to-surface, m, to the nearest obstacle the agent
+    must avoid; with none, the arena diagonal + 1 m and ``clearance_valid`` 0, else 1);
+    ``link_length`` (rover-to-leader planar distance, m; 0.0 for drones, which have no leader,
+    with ``link_valid`` 0, else 1). Every value is finite.
 
 Arguments (``EnvConfig``)
     scenario: family ("static", "dynamic" (default), "failure": a new layout per reset), a
@@ -53,6 +64,9 @@ Arguments (``EnvConfig``)
 
 Version history
     v0: first release.
+    v0 (package 0.2): infos are numeric with fixed keys (integer codes for termination reason
+        and collision kind, sentinels with validity flags); vehicle bodies are built from their
+        parameters; arguments and scenario files are validated for type, finiteness and range.
 """
 
 from __future__ import annotations

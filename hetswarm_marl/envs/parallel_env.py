@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs import observations as obs_lib
 from hetswarm_marl.envs.actions import apply_actions, validate_actions
 from hetswarm_marl.envs.context import StepContext
+from hetswarm_marl.envs.infos import agent_info
 from hetswarm_marl.envs.layout import ObsLayout, drone_layout, rover_layout
 from hetswarm_marl.envs.render import render_frame
 from hetswarm_marl.scenarios.builtin import builtin_names, load_builtin
@@ -27,7 +29,7 @@ from hetswarm_marl.scenarios.generator import (
 )
 from hetswarm_marl.scenarios.loader import load_scenario
 from hetswarm_marl.scenarios.reward import rewards, team_outcome
-from hetswarm_marl.scenarios.spec import ScenarioSpec, validate_scenario
+from hetswarm_marl.scenarios.spec import ScenarioSpec, check_seed, short_repr, validate_scenario
 from hetswarm_marl.scenarios.team import expand_team
 from hetswarm_marl.sim.obstacles import ObstacleField
 from hetswarm_marl.sim.quadrotor import Quadrotor
@@ -35,6 +37,10 @@ from hetswarm_marl.sim.rover import CHASSIS_HEIGHT_M, Rover, yaw_of
 from hetswarm_marl.sim.world import BulletWorld
 
 log = logging.getLogger(__name__)
+
+DEFAULT_START_CLEARANCE_M = 0.3
+"""Clearance (m) that scenario files give every start and goal (``validate_scenario``'s
+default); a larger vehicle of this env's config needs its own."""
 
 
 class HetSwarmParallelEnv(ParallelEnv):
@@ -128,10 +134,19 @@ class HetSwarmParallelEnv(ParallelEnv):
         self._body_kind[self.world.ground] = "ground"
 
     def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode. ``seed``: an integer >= 0 (or None: continue the env's stream);
+        ``options``: None or ``{"scenario": ...}`` (any ``EnvConfig.scenario`` value; None
+        means the env's own). Bad arguments raise ``ValueError`` naming them, and a reset that
+        fails leaves the env needing a reset (``step`` raises) rather than in the old episode."""
+        self._needs_reset = True
+        self.agents = []
+        if seed is not None:
+            check_seed(seed, "reset() argument ")
+        fresh = seed is not None or not hasattr(self, "_rng")
+        rng = np.random.default_rng(seed) if fresh else self._rng
+        spec = self._next_scenario(options, rng)
+        self._rng = rng
         self._ensure_world()
-        if seed is not None or not hasattr(self, "_rng"):
-            self._rng = np.random.default_rng(seed)
-        spec = self._next_scenario(options)
         self.scenario = spec
         self.world.forget_contacts([v.body for v in self.drones + self.rovers])
         for d, ag in zip(self.drones, spec.drones, strict=True):
@@ -167,21 +182,39 @@ class HetSwarmParallelEnv(ParallelEnv):
         self._needs_reset = False
         return self._observations(), self._infos(None)
 
-    def _next_scenario(self, options: dict | None) -> ScenarioSpec:
+    def _next_scenario(self, options: Any, rng: np.random.Generator) -> ScenarioSpec:
+        """The episode's scenario: from ``options["scenario"]`` or the env's own source."""
         cfg = self.config
-        src = (options or {}).get("scenario", self._source)
-        if isinstance(src, str | Path):
-            src = _resolve_source(str(src))
+        where = "reset() argument options"
+        src = self._source
+        if options is not None:
+            if not isinstance(options, dict):
+                raise ValueError(f"{where}: expected a dict or None, got {short_repr(options)}")
+            unknown = [short_repr(k, 40) for k in options if k != "scenario"]
+            if unknown:  # a warning, not an error: PettingZoo's API tests pass {"options": 1}
+                warnings.warn(
+                    f"{where}: unknown key(s) {', '.join(unknown[:5])} ignored; valid: "
+                    "['scenario']",
+                    UserWarning,
+                    stacklevel=3,
+                )
+            if options.get("scenario") is not None:
+                src = _resolve_source(options["scenario"], f"{where}['scenario']")
         if isinstance(src, GeneratorConfig):
-            spec = generate_scenario(src, self._rng, n_drones=cfg.n_drones, n_rovers=cfg.n_rovers)
+            spec = generate_scenario(src, rng, n_drones=cfg.n_drones, n_rovers=cfg.n_rovers)
         else:
             spec = expand_team(src, cfg.n_drones, cfg.n_rovers)
-            if spec is not src:
-                validate_scenario(spec, spec.name, body_radius=cfg.rover.body_radius)
+            # starts and goals need room for this env's vehicles, which may exceed the default
+            radius = max(
+                DEFAULT_START_CLEARANCE_M, cfg.rover.body_radius, cfg.drone.collision_radius
+            )
+            if spec is not src or radius > DEFAULT_START_CLEARANCE_M:
+                label = f"scenario {short_repr(spec.name)}"
+                validate_scenario(spec, label, body_radius=radius)
         if _arena_of(spec).diagonal + 1.0 > self._pad_dist + 1e-9:
             raise ValueError(
-                f"scenario {spec.name!r}: arena is larger than the one the observation spaces were "
-                "built for; build the env with this scenario instead"
+                f"scenario {short_repr(spec.name)}: arena is larger than the one the observation "
+                "spaces were built for; build the env with this scenario instead"
             )
         return spec
 
@@ -311,22 +344,11 @@ class HetSwarmParallelEnv(ParallelEnv):
         return out
 
     def _infos(self, reason: str | None) -> dict[str, dict[str, Any]]:
+        """Numeric infos with fixed keys (``hetswarm_marl.envs.infos``): codes, sentinels, flags."""
         ctx = self._ctx
-        infos = {}
-        for a in self.possible_agents:
-            i = self._index[a]
-            infos[a] = {
-                "termination_reason": reason,
-                "t": ctx.t,
-                "position": ctx.pos[i].copy(),
-                "velocity": ctx.vel[i].copy(),
-                "min_clearance": float(ctx.min_clearance[i]),
-                "collided_with": ctx.collided_with[i],
-                "at_goal": bool(ctx.at_goal[i]),
-                "goal_distance": float(ctx.goal_dist[i]),
-                "link_length": float(ctx.link_length[i]),
-            }
-        return infos
+        return {
+            a: agent_info(ctx, self._index[a], reason, self._pad_dist) for a in self.possible_agents
+        }
 
     def state(self) -> np.ndarray:
         """Global state: every agent's observation, concatenated in ``possible_agents`` order."""
@@ -367,23 +389,35 @@ class HetSwarmParallelEnv(ParallelEnv):
 
 
 def _scenario_source(cfg: EnvConfig) -> ScenarioSpec | GeneratorConfig:
-    src = cfg.scenario
-    if isinstance(src, str | Path):
-        return _resolve_source(str(src))
+    return _resolve_source(cfg.scenario, "EnvConfig field 'scenario'")
+
+
+def _resolve_source(src: Any, where: str) -> ScenarioSpec | GeneratorConfig:
+    """A scenario source (name, file, ScenarioSpec or GeneratorConfig), checked; errors are
+    ``ValueError`` starting with ``where`` (the argument it came from)."""
+    if isinstance(src, GeneratorConfig):
+        return src
     if isinstance(src, ScenarioSpec):
-        validate_scenario(src, src.name)
-    return src
-
-
-def _resolve_source(name: str) -> ScenarioSpec | GeneratorConfig:
+        validate_scenario(src, f"{where} (scenario {short_repr(src.name)})")
+        return src
+    if not isinstance(src, str | Path):
+        raise ValueError(
+            f"{where}: expected a scenario name or file, a ScenarioSpec or a GeneratorConfig, "
+            f"got {short_repr(src)}"
+        )
+    name = str(src)
     if name in FAMILIES:
         return family_config(name)
     if name in builtin_names():
         return load_builtin(name)
-    if Path(name).suffix in (".yaml", ".yml", ".json") or Path(name).exists():
+    try:
+        is_file = "\0" not in name and Path(name).exists()
+    except OSError:  # e.g. a name too long for the file system
+        is_file = False
+    if Path(name).suffix in (".yaml", ".yml", ".json") or is_file:
         return load_scenario(name)
     raise ValueError(
-        f"EnvConfig field 'scenario': {name!r} is neither a family {list(FAMILIES)}, a builtin "
+        f"{where}: {short_repr(name)} is neither a family {list(FAMILIES)}, a builtin "
         f"scenario {list(builtin_names())}, nor a scenario file"
     )
 

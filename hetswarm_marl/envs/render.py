@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pybullet as p
 
 from hetswarm_marl.scenarios.spec import ScenarioSpec
+from hetswarm_marl.sim.bullet import p
 
 WIDTH, HEIGHT = 480, 320
 

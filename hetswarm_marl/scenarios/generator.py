@@ -21,10 +21,18 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from hetswarm_marl.scenarios.spec import (
+    MAX_SIZE_M,
+    MAX_SPEED_MPS,
+    MAX_SPEED_RATIO,
+    MAX_TIME_S,
     AgentSpec,
     Arena,
     ObstacleSpec,
     ScenarioSpec,
+    check_arena,
+    check_fields,
+    check_range,
+    short_repr,
     swept_clearance,
     swept_gap,
 )
@@ -33,6 +41,8 @@ from hetswarm_marl.sim.motion import Motion
 
 RADII_M = (0.15, 0.2, 0.25)
 FAMILIES = ("static", "dynamic", "failure")
+MAX_GENERATED_OBSTACLES = 500
+"""Most tall (and most low) obstacles a generated field may ask for."""
 
 
 @dataclass(frozen=True)
@@ -65,13 +75,47 @@ class GeneratorConfig:
     """Fixed (start y, goal y) of the drone's route; drawn at random when None."""
 
     def __post_init__(self) -> None:
+        owner = "GeneratorConfig "
+        check_fields(self, owner)
         if self.family not in FAMILIES:
-            raise ValueError(f"GeneratorConfig.family: {self.family!r} not in {FAMILIES}")
-        for name in ("n_tall", "n_low", "n_moving"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"GeneratorConfig.{name}: must be >= 0")
-        if self.speed_ratio < 0 or self.cruise_speed <= 0:
-            raise ValueError("GeneratorConfig.speed_ratio must be >= 0 and cruise_speed > 0")
+            raise ValueError(f"{owner}field 'family': {short_repr(self.family)} not in {FAMILIES}")
+        for name in ("n_tall", "n_low"):
+            check_range(getattr(self, name), owner, name, 0, MAX_GENERATED_OBSTACLES)
+        check_range(self.n_moving, owner, "n_moving", 0, 2 * MAX_GENERATED_OBSTACLES)
+        ratio_lo = 0.0 if self.family != "failure" else 1e-3  # the crossing obstacle must move
+        check_range(self.speed_ratio, owner, "speed_ratio", ratio_lo, MAX_SPEED_RATIO)
+        check_range(
+            self.background_speed_ratio, owner, "background_speed_ratio", 0.0, MAX_SPEED_RATIO
+        )
+        check_range(self.cruise_speed, owner, "cruise_speed", 0.0, MAX_SPEED_MPS, lo_open=True)
+        for name in ("speed_ratio", "background_speed_ratio"):
+            speed = getattr(self, name) * self.cruise_speed
+            if speed > MAX_SPEED_MPS:
+                raise ValueError(
+                    f"{owner}field '{name}': obstacles would move at {speed:g} m/s "
+                    f"(x cruise_speed); at most {MAX_SPEED_MPS:g}"
+                )
+        for name in ("min_gap_m", "start_clearance_m"):
+            check_range(getattr(self, name), owner, name, 0.0, MAX_SIZE_M)
+        self._check_arena(owner)
+        check_range(self.time_limit_s, owner, "time_limit_s", 0.0, MAX_TIME_S, lo_open=True)
+
+    def _check_arena(self, owner: str) -> None:
+        """The arena, and the flight height, rover offset and route inside it."""
+        a = self.arena
+        check_arena(a, owner)
+        if a.x_max - a.x_min < 2.0 or a.y_max - a.y_min < 2.4 + 2 * abs(self.rover_offset_m):
+            raise ValueError(
+                f"{owner}field 'arena': {a.x_max - a.x_min:g} m x {a.y_max - a.y_min:g} m is too "
+                "small for generated routes (at least 2 m long, 2.4 m + twice the rover offset "
+                "wide)"
+            )
+        check_range(self.flight_height_m, owner, "flight_height_m", 0.2, a.z_max, hi_open=True)
+        span = a.y_max - a.y_min
+        check_range(self.rover_offset_m, owner, "rover_offset_m", -span, span)
+        if self.route_y is not None:
+            for k, y in enumerate(self.route_y):
+                check_range(y, owner, f"route_y[{k}]", a.y_min, a.y_max)
 
 
 def generate_scenario(

@@ -1,23 +1,56 @@
 """Scenario data: arena, agents' starts and goals, obstacles, time limit.
 
-A scenario is plain data (frozen dataclasses). ``validate_scenario`` checks its geometry and
-raises ``ValueError`` naming the field (and the file, when loaded from one).
+A scenario is plain data (frozen dataclasses). ``validate_scenario`` checks every field's type,
+finiteness and range, then the geometry, and raises ``ValueError`` naming the field (and the
+file, when loaded from one).
 
 Obstacle kinds:
 - ``tall``: taller than the flight height; blocks drones and rovers.
 - ``low``: below the flight height; blocks rovers only (drones fly over).
 Shapes: ``cylinder`` (``radius``) or axis-aligned ``box`` (``half_extents`` x, y).
+
+This module also holds the generic, annotation-driven value checks (``check_fields``,
+``check_value``, ``check_range``, ``short_repr``) that every config dataclass of the package uses
+(``hetswarm_marl.config`` re-exports them): it is the lowest layer both scenarios and configs
+import.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
+import numbers
+import reprlib
+import sys
+import types
+import typing
 from dataclasses import dataclass, field
+from typing import Any
 
 from hetswarm_marl.sim.motion import MOTION_KINDS, Motion
 
 OBSTACLE_KINDS = ("tall", "low")
 OBSTACLE_SHAPES = ("cylinder", "box")
+
+# Ranges of scenario values: anything beyond is a mistake (or an attack), never a field.
+MAX_COORD_M = 1e4
+"""Arena bounds, positions and motion points: |value| <= 10 km."""
+MAX_SIZE_M = 1e3
+"""Radii, half extents, heights, arena.z_max, circle radius, goal tolerance (m)."""
+MAX_TIME_S = 1e5
+"""Episode time limit (s): 27.8 h of simulated time, 4.8 M control steps at 48 Hz."""
+MAX_PHASE_S = 1e7
+"""|Motion phase| (s)."""
+MAX_SPEED_MPS = 100.0
+"""Obstacle speed (m/s)."""
+MAX_SPEED_RATIO = 100.0
+MAX_YAW_RAD = 2 * math.pi
+"""|start_yaw| (rad): a larger value is most likely degrees."""
+MAX_NAME_CHARS = 200
+MAX_AGENTS = 64
+MAX_OBSTACLES = 1000
+MAX_MOTION_POINTS = 256
 
 
 @dataclass(frozen=True)
@@ -170,11 +203,15 @@ def _segment_distance(p, a, b) -> float:
 def validate_scenario(
     spec: ScenarioSpec, source: str = "<scenario>", body_radius: float = 0.3
 ) -> None:
-    """Raise ``ValueError`` naming ``source`` and the field if the scenario is inconsistent."""
+    """Raise ``ValueError`` naming ``source`` and the field if the scenario is inconsistent:
+    a value of the wrong type, NaN or inf, out of its range, or a geometry that cannot work."""
+    owner = f"{source}: "
+    if not isinstance(spec, ScenarioSpec):
+        raise ValueError(f"{owner}expected a ScenarioSpec, got {short_repr(spec)}")
+    check_fields(spec, owner)
+    _check_scenario_ranges(spec, source)
     a = spec.arena
     _check(a.x_max > a.x_min and a.y_max > a.y_min, source, "arena", "max must exceed min")
-    _check(spec.time_limit_s > 0, source, "time_limit_s", "must be positive")
-    _check(spec.goal_tolerance_m > 0, source, "goal_tolerance_m", "must be positive")
     _check(
         0.2 <= spec.flight_height_m < a.z_max,
         source,
@@ -188,60 +225,142 @@ def validate_scenario(
             for key in ("start", "goal"):
                 x, y = getattr(ag, key)
                 _check(
-                    all(map(math.isfinite, (x, y))) and a.contains(x, y),
+                    a.contains(x, y),
                     source,
                     f"{group}[{i}].{key}",
                     f"{(x, y)} is outside the arena",
                 )
+    _check_goal_tolerance(spec, source)
     for j, ob in enumerate(spec.obstacles):
-        where = f"obstacles[{j}]"
+        _validate_obstacle(spec, ob, source, f"obstacles[{j}]", body_radius)
+
+
+def check_arena(arena: Arena, owner: str, where: str = "arena") -> None:
+    """Type, finiteness and range of every arena bound; ``max`` above ``min``."""
+    check_value(arena, Arena, where, owner)
+    for name in ("x_min", "x_max", "y_min", "y_max"):
+        check_range(getattr(arena, name), owner, f"{where}.{name}", -MAX_COORD_M, MAX_COORD_M)
+    check_range(arena.z_max, owner, f"{where}.z_max", 0.0, MAX_SIZE_M, lo_open=True)
+    if not (arena.x_max > arena.x_min and arena.y_max > arena.y_min):
+        raise ValueError(f"{owner}field '{where}': max must exceed min")
+
+
+def _check_scenario_ranges(spec: ScenarioSpec, source: str) -> None:
+    owner = f"{source}: "
+    _check_text(spec.name, owner, "name", MAX_NAME_CHARS, allow_empty=False)
+    _check_text(spec.family, owner, "family", MAX_NAME_CHARS)
+    check_arena(spec.arena, owner)
+    check_range(spec.time_limit_s, owner, "time_limit_s", 0.0, MAX_TIME_S, lo_open=True)
+    check_range(spec.goal_tolerance_m, owner, "goal_tolerance_m", 0.0, MAX_SIZE_M, lo_open=True)
+    check_range(spec.flight_height_m, owner, "flight_height_m", 0.0, MAX_SIZE_M, lo_open=True)
+    if spec.speed_ratio is not None:
+        check_range(spec.speed_ratio, owner, "speed_ratio", 0.0, MAX_SPEED_RATIO)
+    for group, agents in (("drones", spec.drones), ("rovers", spec.rovers)):
+        _check(len(agents) <= MAX_AGENTS, source, group, f"more than {MAX_AGENTS} agents")
+        for i, ag in enumerate(agents):
+            where = f"{group}[{i}]"
+            _check_xy(ag.start, owner, f"{where}.start")
+            _check_xy(ag.goal, owner, f"{where}.goal")
+            check_range(ag.start_yaw, owner, f"{where}.start_yaw", -MAX_YAW_RAD, MAX_YAW_RAD)
+    n = len(spec.obstacles)
+    _check(n <= MAX_OBSTACLES, source, "obstacles", f"{n} obstacles; at most {MAX_OBSTACLES}")
+    for j, ob in enumerate(spec.obstacles):
+        _check_obstacle_ranges(ob, owner, f"obstacles[{j}]")
+
+
+def _check_obstacle_ranges(ob: ObstacleSpec, owner: str, where: str) -> None:
+    _check_xy(ob.position, owner, f"{where}.position")
+    check_range(ob.radius, owner, f"{where}.radius", 0.0, MAX_SIZE_M, lo_open=True)
+    for k, h in enumerate(ob.half_extents):
+        check_range(h, owner, f"{where}.half_extents[{k}]", 0.0, MAX_SIZE_M, lo_open=True)
+    if ob.height is not None:
+        check_range(ob.height, owner, f"{where}.height", 0.0, MAX_SIZE_M, lo_open=True)
+    m, mw = ob.motion, f"{where}.motion"
+    check_range(m.speed, owner, f"{mw}.speed", 0.0, MAX_SPEED_MPS)
+    check_range(m.phase_s, owner, f"{mw}.phase_s", -MAX_PHASE_S, MAX_PHASE_S)
+    check_range(m.radius, owner, f"{mw}.radius", 0.0, MAX_SIZE_M)
+    if len(m.points) > MAX_MOTION_POINTS:
+        raise ValueError(f"{owner}field '{mw}.points': more than {MAX_MOTION_POINTS} points")
+    for k, p in enumerate(m.points):
+        _check_xy(p, owner, f"{mw}.points[{k}]")
+
+
+def _check_xy(xy: tuple[float, float], owner: str, where: str) -> None:
+    for k, v in enumerate(xy):
+        check_range(v, owner, f"{where}[{k}]", -MAX_COORD_M, MAX_COORD_M)
+
+
+def _check_text(value: str, owner: str, where: str, max_chars: int, allow_empty=True) -> None:
+    if len(value) > max_chars or (not value and not allow_empty):
+        size = "empty" if not value else f"{len(value)} characters long"
+        raise ValueError(
+            f"{owner}field '{where}': {short_repr(value)} is {size}; "
+            f"must have 1 to {max_chars} characters"
+        )
+
+
+def _check_goal_tolerance(spec: ScenarioSpec, source: str) -> None:
+    """A tolerance spanning the arena would count every position as arrived."""
+    diagonal = spec.arena.diagonal
+    _check(
+        spec.goal_tolerance_m < diagonal,
+        source,
+        "goal_tolerance_m",
+        f"{spec.goal_tolerance_m:g} m spans the whole arena (diagonal {diagonal:.3g} m): every "
+        "position would count as arrived",
+    )
+
+
+def _validate_obstacle(
+    spec: ScenarioSpec, ob: ObstacleSpec, source: str, where: str, body_radius: float
+) -> None:
+    _check(
+        ob.kind in OBSTACLE_KINDS,
+        source,
+        f"{where}.kind",
+        f"{short_repr(ob.kind)} not in {OBSTACLE_KINDS}",
+    )
+    _check(
+        ob.shape in OBSTACLE_SHAPES,
+        source,
+        f"{where}.shape",
+        f"{short_repr(ob.shape)} not in {OBSTACLE_SHAPES}",
+    )
+    if ob.kind == "tall":
         _check(
-            ob.kind in OBSTACLE_KINDS,
+            ob.height_m > spec.flight_height_m + 0.2,
             source,
-            f"{where}.kind",
-            f"{ob.kind!r} not in {OBSTACLE_KINDS}",
+            f"{where}.height",
+            "a tall obstacle must reach above the flight height + 0.2 m",
         )
+    else:
         _check(
-            ob.shape in OBSTACLE_SHAPES,
+            ob.height_m < spec.flight_height_m - 0.3,
             source,
-            f"{where}.shape",
-            f"{ob.shape!r} not in {OBSTACLE_SHAPES}",
+            f"{where}.height",
+            "a low obstacle must stay 0.3 m below the flight height",
         )
-        _check(
-            ob.radius > 0 and min(ob.half_extents) > 0, source, f"{where}.size", "must be positive"
-        )
-        _check(ob.height_m > 0, source, f"{where}.height", "must be positive")
-        if ob.kind == "tall":
-            _check(
-                ob.height_m > spec.flight_height_m + 0.2,
-                source,
-                f"{where}.height",
-                "a tall obstacle must reach above the flight height + 0.2 m",
-            )
-        else:
-            _check(
-                ob.height_m < spec.flight_height_m - 0.3,
-                source,
-                f"{where}.height",
-                "a low obstacle must stay 0.3 m below the flight height",
-            )
-        _validate_motion(ob.motion, source, f"{where}.motion")
-        for group, agents in (("drones", spec.drones), ("rovers", spec.rovers)):
-            if group == "drones" and ob.kind == "low":
-                continue
-            for i, ag in enumerate(agents):
-                for key in ("start", "goal"):
-                    _check(
-                        swept_clearance(ob, getattr(ag, key)) > body_radius,
-                        source,
-                        where,
-                        f"overlaps {group}[{i}].{key} (needs {body_radius} m clearance)",
-                    )
+    _validate_motion(ob.motion, source, f"{where}.motion")
+    for group, agents in (("drones", spec.drones), ("rovers", spec.rovers)):
+        if group == "drones" and ob.kind == "low":
+            continue
+        for i, ag in enumerate(agents):
+            for key in ("start", "goal"):
+                _check(
+                    swept_clearance(ob, getattr(ag, key)) > body_radius,
+                    source,
+                    where,
+                    f"overlaps {group}[{i}].{key} (needs {body_radius} m clearance)",
+                )
 
 
 def _validate_motion(m: Motion, source: str, where: str) -> None:
-    _check(m.kind in MOTION_KINDS, source, f"{where}.kind", f"{m.kind!r} not in {MOTION_KINDS}")
-    _check(m.speed >= 0 and math.isfinite(m.speed), source, f"{where}.speed", "must be >= 0")
+    _check(
+        m.kind in MOTION_KINDS,
+        source,
+        f"{where}.kind",
+        f"{short_repr(m.kind)} not in {MOTION_KINDS}",
+    )
     need = {"static": 0, "linear": 2, "circular": 1, "waypoints": 2}[m.kind]
     _check(len(m.points) >= need, source, f"{where}.points", f"{m.kind} motion needs {need} points")
     if m.kind == "circular":
@@ -251,3 +370,241 @@ def _validate_motion(m: Motion, source: str, where: str) -> None:
 def _check(ok: bool, source: str, field_name: str, message: str) -> None:
     if not ok:
         raise ValueError(f"{source}: field '{field_name}': {message}")
+
+
+# ---------------------------------------------------------------------------- value checks
+# Generic, annotation-driven checks shared by the scenario data and every config dataclass.
+
+MAX_ABS = 1e9
+"""Largest magnitude any numeric field may have (a field-specific range is usually tighter)."""
+MAX_TEXT_CHARS = 4096
+MAX_ITEMS = 100_000
+REPR_CHARS = 80
+"""Longest value formatted into an error message."""
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 2
+_REPR.maxstring = REPR_CHARS
+_REPR.maxother = REPR_CHARS
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = _REPR.maxfrozenset = 4
+_PLAIN_TYPES = (str, bytes, float, bool, type(None), list, tuple, dict, set, frozenset)
+
+
+class OversizedInteger:
+    """What the file loaders put in place of an integer literal too long to be any value (a
+    bare ``int()`` of it would be slow, or stopped by Python's digit limit); every check
+    rejects it, naming the field."""
+
+    def __init__(self, digits: int):
+        self.digits = digits
+
+    def __repr__(self) -> str:
+        return f"<integer literal of {self.digits} digits>"
+
+
+def short_repr(value: Any, limit: int = REPR_CHARS) -> str:
+    """A bounded repr for error messages: never expands a huge, deep or aliased value."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        digits = int(value.bit_length() * math.log10(2)) + 1
+        text = repr(value) if digits <= 40 else f"<integer of about {digits} digits>"
+    elif isinstance(value, _PLAIN_TYPES):
+        text = _REPR.repr(value)
+    elif isinstance(value, numbers.Number | OversizedInteger):
+        text = repr(value)
+    else:
+        text = f"<{type(value).__name__} object>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def is_integer(value: Any) -> bool:
+    """An int (or numpy integer), not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def is_real(value: Any) -> bool:
+    """An int or float (or numpy number), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def check_range(
+    value: float,
+    owner: str,
+    where: str,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> None:
+    """``value`` (already a real number) lies in the interval; else ``ValueError`` naming it."""
+    if not is_real(value):
+        raise ValueError(f"{owner}field '{where}': expected a number, got {short_repr(value)}")
+    if not is_integer(value) and not math.isfinite(value):
+        raise ValueError(f"{owner}field '{where}': must be finite, got {value}")
+    below = value <= lo if lo_open else value < lo
+    above = value >= hi if hi_open else value > hi
+    if below or above:
+        interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+        raise ValueError(f"{owner}field '{where}': {short_repr(value)} is outside {interval}")
+
+
+MAX_SEED = 2**128 - 1
+
+
+def check_seed(seed: Any, owner: str = "", where: str = "seed") -> None:
+    """A random seed: an integer (not a bool) in ``[0, 2**128)``."""
+    if not is_integer(seed):
+        raise ValueError(f"{owner}'{where}': expected an integer seed, got {short_repr(seed)}")
+    if not 0 <= seed <= MAX_SEED:
+        raise ValueError(
+            f"{owner}'{where}': {short_repr(seed)} is not a seed (integers in [0, 2**128))"
+        )
+
+
+def check_fields(obj: Any, owner: str = "", prefix: str = "") -> None:
+    """Check every field of the dataclass instance ``obj`` against its type annotation.
+
+    ``int`` fields take integers but not bools; ``float`` fields take ints and floats but not
+    bools, and must be finite; both are bounded by ``MAX_ABS``. ``str`` fields take strings of
+    at most ``MAX_TEXT_CHARS``; ``bool`` fields take bools only; ``X | None`` also takes None;
+    ``tuple[...]`` fields take tuples of the given length (or any length for ``tuple[X, ...]``)
+    whose items are checked in turn; ``dict[K, V]`` fields take dicts; dataclass-typed fields take
+    instances of that class and are checked field by field. Errors are ``ValueError``
+    ``"{owner}field '{prefix}.{name}': ..."``; call it first thing in ``__post_init__``.
+    """
+    for name, tp in _field_types(type(obj)).items():
+        check_value(getattr(obj, name), tp, f"{prefix}.{name}" if prefix else name, owner)
+
+
+def check_value(value: Any, tp: Any, where: str, owner: str = "") -> None:
+    """Check one value against a type annotation (see ``check_fields``)."""
+    problem = _problem(value, tp, where, owner)
+    if problem is not None:
+        raise ValueError(f"{owner}field '{where}': {problem}")
+
+
+def _problem(value: Any, tp: Any, where: str, owner: str) -> str | None:
+    origin = typing.get_origin(tp)
+    if origin is typing.Union or origin is types.UnionType:
+        return _union_problem(value, typing.get_args(tp), where, owner)
+    if tp is Any or tp is object:
+        return None
+    if tp is bool:
+        return (
+            None if isinstance(value, bool) else f"expected true or false, got {short_repr(value)}"
+        )
+    if tp is int:
+        return _number_problem(value, integer=True)
+    if tp is float:
+        return _number_problem(value, integer=False)
+    if tp is str:
+        return _text_problem(value)
+    if origin is tuple:
+        return _tuple_problem(value, typing.get_args(tp), where, owner)
+    if origin is dict:
+        return _dict_problem(value, typing.get_args(tp), where, owner)
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        if not isinstance(value, tp):
+            return f"expected {_a(tp.__name__)}, got {short_repr(value)}"
+        check_fields(value, owner, where)
+        return None
+    if isinstance(tp, type) and not isinstance(value, tp):
+        return f"expected {_a(tp.__name__)}, got {short_repr(value)}"
+    return None
+
+
+def _a(name: str) -> str:
+    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"
+
+
+def _number_problem(value: Any, integer: bool) -> str | None:
+    ok = is_integer(value) if integer else is_real(value)
+    if not ok:
+        kind = "an integer" if integer else "a number"
+        return f"expected {kind}, got {short_repr(value)}"
+    if not integer and not is_integer(value) and not math.isfinite(value):
+        return f"must be finite, got {value}"
+    if abs(value) > MAX_ABS:
+        return f"magnitude of {short_repr(value)} is absurd (above {MAX_ABS:g})"
+    return None
+
+
+def _text_problem(value: Any) -> str | None:
+    if not isinstance(value, str):
+        return f"expected a string, got {short_repr(value)}"
+    if len(value) > MAX_TEXT_CHARS:
+        return f"string of {len(value)} characters (at most {MAX_TEXT_CHARS})"
+    return None
+
+
+def _union_problem(value: Any, args: tuple, where: str, owner: str) -> str | None:
+    if value is None and type(None) in args:
+        return None
+    members = [a for a in args if a is not type(None)]
+    if len(members) == 1:
+        return _problem(value, members[0], where, owner)
+    for member in members:
+        if _shape_matches(value, member):
+            return _problem(value, member, where, owner)
+    names = ", ".join(_type_name(m) for m in args)
+    return f"expected one of {names}, got {short_repr(value)}"
+
+
+def _shape_matches(value: Any, tp: Any) -> bool:
+    if tp is int:
+        return is_integer(value)
+    if tp is float:
+        return is_real(value)
+    origin = typing.get_origin(tp) or tp
+    return isinstance(origin, type) and isinstance(value, origin)
+
+
+def _type_name(tp: Any) -> str:
+    return "None" if tp is type(None) else getattr(tp, "__name__", str(tp))
+
+
+def _tuple_problem(value: Any, args: tuple, where: str, owner: str) -> str | None:
+    if not isinstance(value, tuple):
+        return f"expected a tuple, got {short_repr(value)}"
+    if len(args) == 2 and args[1] is Ellipsis:
+        if len(value) > MAX_ITEMS:
+            return f"{len(value)} items; at most {MAX_ITEMS}"
+        item_types = [args[0]] * len(value)
+    elif args:
+        if len(value) != len(args):
+            return f"expected {len(args)} items, got {len(value)}: {short_repr(value)}"
+        item_types = list(args)
+    else:
+        return None
+    for k, (item, item_tp) in enumerate(zip(value, item_types, strict=True)):
+        check_value(item, item_tp, f"{where}[{k}]", owner)
+    return None
+
+
+def _dict_problem(value: Any, args: tuple, where: str, owner: str) -> str | None:
+    if not isinstance(value, dict):
+        return f"expected a mapping, got {short_repr(value)}"
+    if len(value) > MAX_ITEMS:
+        return f"{len(value)} items; at most {MAX_ITEMS}"
+    if len(args) == 2:
+        for k, v in value.items():
+            check_value(k, args[0], f"{where} key", owner)
+            key = k if isinstance(k, str) and len(k) <= REPR_CHARS else f"[{short_repr(k)}]"
+            check_value(v, args[1], f"{where}.{key}", owner)
+    return None
+
+
+@functools.cache
+def _field_types(cls: type) -> dict[str, Any]:
+    """Resolved annotations of ``cls``'s dataclass fields (unresolvable ones: ``Any``)."""
+    try:
+        hints = typing.get_type_hints(cls)
+    except (NameError, TypeError):
+        hints = {}
+        namespace = vars(sys.modules[cls.__module__])
+        for f in dataclasses.fields(cls):
+            try:
+                hints[f.name] = eval(f.type, namespace) if isinstance(f.type, str) else f.type
+            except Exception:  # an annotation only a type checker can resolve
+                hints[f.name] = Any
+    return {f.name: hints.get(f.name, Any) for f in dataclasses.fields(cls)}

@@ -1,4 +1,5 @@
-"""Quadrotor: CF2X-class rigid body, four-motor thrust model and an onboard flight controller.
+"""Quadrotor: CF2X-class rigid body (built from ``QuadrotorParams``), four-motor thrust model and
+an onboard flight controller.
 
 Motor model: rotor ``i`` at rpm ``w_i`` gives thrust ``kf w_i^2`` along the body z axis at its arm
 tip and drag torque ``km w_i^2`` about body z (sign by spin direction). Bullet clears external
@@ -15,9 +16,9 @@ from __future__ import annotations
 
 import math
 
-import pybullet as p
-
 from hetswarm_marl.config import QuadrotorParams
+from hetswarm_marl.sim.bodies import load_body, quadrotor_urdf
+from hetswarm_marl.sim.bullet import p
 from hetswarm_marl.sim.world import BulletWorld
 
 G = 9.81
@@ -26,12 +27,13 @@ _MOTORS = ((1, -1, -1), (-1, -1, 1), (-1, 1, -1), (1, 1, 1))
 
 
 class Quadrotor:
-    """One quadrotor body in a world plus its onboard controller state."""
+    """One quadrotor body in a world plus its onboard controller state. The body is built from
+    ``params`` (mass, inertia, collision radius), so the controller and Bullet agree."""
 
     def __init__(self, world: BulletWorld, params: QuadrotorParams):
         self.world = world
         self.params = params
-        self.body = world.load_urdf("quadrotor.urdf")
+        self.body = load_body(world, quadrotor_urdf(params))
         c = world.client
         p.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         h = params.arm / math.sqrt(2.0)

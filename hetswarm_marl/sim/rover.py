@@ -1,4 +1,4 @@
-"""Rover: the project's differential-drive URDF plus its onboard drive controller.
+"""Rover: a differential-drive body built from ``RoverParams`` plus its onboard drive controller.
 
 Command level: forward speed (m/s) and yaw rate (rad/s). The drive controller runs a PI loop on
 the measured forward speed and yaw rate (correcting wheel slip) and turns the result into the two
@@ -9,23 +9,24 @@ from __future__ import annotations
 
 import math
 
-import pybullet as p
-
 from hetswarm_marl.config import RoverParams
+from hetswarm_marl.sim.bodies import CHASSIS_HEIGHT_M, load_body, rover_urdf
+from hetswarm_marl.sim.bullet import p
 from hetswarm_marl.sim.world import BulletWorld
 
-CHASSIS_HEIGHT_M = 0.10
-"""Height of the chassis frame above the ground when resting on its wheels."""
+__all__ = ["CHASSIS_HEIGHT_M", "Rover", "yaw_of"]
 
 
 class Rover:
-    """One rover body in a world plus its drive-controller state."""
+    """One rover body in a world plus its drive-controller state. The body is built from
+    ``params`` (chassis mass and footprint, wheel radius, track), so the wheel-speed commands
+    and Bullet agree."""
 
     def __init__(self, world: BulletWorld, params: RoverParams):
         self.world = world
         self.params = params
         c = world.client
-        self.body = world.load_urdf("rover.urdf", (0.0, 0.0, CHASSIS_HEIGHT_M))
+        self.body = load_body(world, rover_urdf(params), (0.0, 0.0, CHASSIS_HEIGHT_M))
         names = {
             p.getJointInfo(self.body, j, physicsClientId=c)[1].decode(): j
             for j in range(p.getNumJoints(self.body, physicsClientId=c))

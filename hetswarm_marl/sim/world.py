@@ -8,16 +8,10 @@ from __future__ import annotations
 
 import logging
 import os
-from importlib import resources
 
-import pybullet as p
+from hetswarm_marl.sim.bullet import p
 
 log = logging.getLogger(__name__)
-
-
-def asset_path(name: str) -> str:
-    """Filesystem path of one of the project's URDF assets."""
-    return str(resources.files("hetswarm_marl.sim") / "assets" / name)
 
 
 class BulletWorld:
@@ -55,14 +49,6 @@ class BulletWorld:
         self.ground = p.createMultiBody(0, plane, physicsClientId=c)
         p.changeDynamics(self.ground, -1, lateralFriction=1.0, physicsClientId=c)
         self._closed = False
-
-    def load_urdf(self, name: str, position=(0.0, 0.0, 0.0)) -> int:
-        return p.loadURDF(
-            asset_path(name),
-            position,
-            flags=p.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=self.client,
-        )
 
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.client)

@@ -1,30 +1,12 @@
-"""Single-agent views of the multi-agent env for SB3, and residual action composition.
+"""Generic single-agent views of the multi-agent env (for SB3 and other Gymnasium learners).
 
-Wrapper order for training: env -> ``SingleAgentEnv`` -> ``ResidualActionWrapper`` (residual
-mode) -> ``ActionRepeat`` (optional; ``GatedRepeat`` for a threat-gated residual) -> Monitor
--> VecNormalize. Partner and base policies are objects with the ``agents.base.Policy`` shape;
-they always see raw observations.
+``SingleAgentEnv``: one learner agent, the others driven by partner policies (objects with the
+``agents.base.Policy`` shape; they always see raw observations). ``ActionRepeat``: hold each
+action for ``k`` env steps. Learner-side features built on these (residual composition, the
+threat gate and view) live with the learners in ``agents.residual``.
 """
 
-from hetswarm_marl.wrappers.gate import GatedRepeat, GateParams, ThreatGate
 from hetswarm_marl.wrappers.repeat import ActionRepeat
-from hetswarm_marl.wrappers.residual import (
-    ResidualActionWrapper,
-    compose,
-    residual_observation_space,
-)
-from hetswarm_marl.wrappers.single_agent import REWARD_MODES, SingleAgentEnv
-from hetswarm_marl.wrappers.threat_view import ThreatView
+from hetswarm_marl.wrappers.single_agent import REWARD_MODES, PartnerPolicy, SingleAgentEnv
 
-__all__ = [
-    "REWARD_MODES",
-    "ActionRepeat",
-    "GateParams",
-    "GatedRepeat",
-    "ResidualActionWrapper",
-    "SingleAgentEnv",
-    "ThreatGate",
-    "ThreatView",
-    "compose",
-    "residual_observation_space",
-]
+__all__ = ["REWARD_MODES", "ActionRepeat", "PartnerPolicy", "SingleAgentEnv"]

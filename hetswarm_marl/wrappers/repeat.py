@@ -1,9 +1,10 @@
 """Action repeat (frame skip) for single-agent views.
 
 ``ActionRepeat(env, repeat=k)`` holds each learner action for ``k`` env steps, sums the rewards
-and stops early at the end of an episode. Placed above ``ResidualActionWrapper`` the *delta* is
-held while the base policy still reacts every step (env -> single agent -> residual -> repeat ->
-Monitor -> VecNormalize). Policies loaded for deployment hold their decision the same way.
+and stops early at the end of an episode. Placed above a residual wrapper
+(``agents.residual.ResidualActionWrapper``) the *delta* is held while the base policy still
+reacts every step (env -> single agent -> residual -> repeat -> Monitor -> VecNormalize).
+Policies loaded for deployment hold their decision the same way.
 """
 
 from __future__ import annotations

@@ -8,19 +8,19 @@ Partners are any objects with ``predict(obs) -> (action, state)`` and ``reset()`
 
 The reward is the learner's own env reward (``reward="agent"``) or the sum over the team
 (``reward="team"``, which also charges a teammate's collision). ``info`` is the learner's env info
-plus ``is_success`` (team reached the goal) at the end of an episode and ``team_rewards``;
-NaN-valued entries (a drone's ``link_length``) are left out, so equal episodes have equal infos.
+plus ``is_success`` (team reached the goal) at the end of an episode and ``team_rewards``.
 """
 
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
+
+from hetswarm_marl.envs.infos import termination_reason_name
 
 log = logging.getLogger(__name__)
 
@@ -28,7 +28,9 @@ REWARD_MODES = ("agent", "team")
 
 
 class PartnerPolicy(Protocol):
-    """What a partner must offer (structurally the same as ``agents.base.Policy``)."""
+    """What a partner must offer: a structural mirror of ``agents.base.Policy``, the project's
+    one policy protocol (``hetswarm_marl`` never imports ``agents``, so it cannot name it;
+    ``tests/agents/residual/test_layout.py`` checks that the two declare the same methods)."""
 
     def predict(
         self,
@@ -92,7 +94,7 @@ class SingleAgentEnv(gym.Env):
         for p in self.partners.values():
             p.reset()
         self._obs = obs
-        return obs[self.learner], _clean(infos[self.learner])
+        return obs[self.learner], dict(infos[self.learner])
 
     def step(self, action: np.ndarray):
         if not self._obs:
@@ -104,10 +106,10 @@ class SingleAgentEnv(gym.Env):
         obs, rewards, terms, truncs, infos = self.env.step(actions)
         self._obs = obs
         terminated, truncated = bool(terms[self.learner]), bool(truncs[self.learner])
-        info = _clean(infos[self.learner])
+        info = dict(infos[self.learner])
         info["team_rewards"] = dict(rewards)
         if terminated or truncated:
-            info["is_success"] = info.get("termination_reason") == "goal"
+            info["is_success"] = termination_reason_name(info["termination_reason"]) == "goal"
             self._obs = {}
         if self.reward_mode == "team":
             reward = float(sum(rewards.values()))
@@ -120,8 +122,3 @@ class SingleAgentEnv(gym.Env):
 
     def close(self) -> None:
         self.env.close()
-
-
-def _clean(info: Mapping[str, Any]) -> dict[str, Any]:
-    """A copy of an env info without NaN floats (NaN != NaN breaks determinism checks)."""
-    return {k: v for k, v in info.items() if not (isinstance(v, float) and math.isnan(v))}

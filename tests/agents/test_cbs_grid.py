@@ -98,3 +98,19 @@ def test_world_cell_round_trip_and_paper_grid_size():
         a.world_to_cell((1.2, 0.3))
     paper = ScenarioSpec("p", spec.drones, spec.rovers, arena=Arena())
     assert ground_grid(paper).shape == (100, 60), "10 m x 6 m at the default 0.1 m"
+
+
+def test_air_and_boundary_margins_are_set_apart_from_the_obstacle_margin():
+    spec = _spec(ObstacleSpec("tall", (2.0, 0.0), radius=0.2))
+    p = GridParams(resolution=0.05, margin=0.5, air_margin=0.2, boundary_margin=0.0)
+    g, a = ground_grid(spec, p), air_grid(spec, p)
+    assert g.inflation == pytest.approx(p.rover_radius + 0.5)
+    assert a.inflation == pytest.approx(p.drone_radius + 0.2)
+    assert _occupied_at(g, (2.0 + 0.2 + 0.66, 0.0)) and not _occupied_at(
+        a, (2.0 + 0.2 + 0.3, 0.0), 1.0
+    )
+    # the edges keep only the robot radius (boundary_margin 0), not the 0.5 m obstacle margin
+    assert not _occupied_at(g, (p.rover_radius + 0.04, 1.0))
+    assert _occupied_at(g, (p.rover_radius - 0.04, 1.0))
+    with pytest.raises(ValueError, match="air_margin"):
+        GridParams(air_margin=-0.1)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-import time
 
 import numpy as np
 import pytest
@@ -166,10 +165,14 @@ def test_blocked_start_and_goal_name_the_agent():
 def test_unreachable_goal_is_reported_fast():
     occ = np.zeros((100, 60), bool)
     occ[60, :] = True  # a wall across the whole field
-    t0 = time.perf_counter()
-    with pytest.raises(PlanningError, match=r"'drone_0'.*unreachable"):
-        plan_cbs(_grid(occ, 0.1), [AgentTask("drone_0", (1.0, 3.0), (9.0, 3.0))])
-    assert time.perf_counter() - t0 < 1.0
+    # reported as unreachable, not by exhausting a search of the 3,600 free cells x time
+    with pytest.raises(PlanningError, match=r"'drone_0'.*unreachable") as caught:
+        plan_cbs(
+            _grid(occ, 0.1),
+            [AgentTask("drone_0", (1.0, 3.0), (9.0, 3.0))],
+            CBSParams(max_expansions=50, time_budget_s=1e9),
+        )
+    assert not isinstance(caught.value, PlanningBudgetError)
     # a diagonal gap between two blocks is not passable without corner cutting
     occ = np.zeros((4, 4), bool)
     occ[0:2, 2:4] = True
@@ -186,10 +189,8 @@ def test_impossible_swap_stops_at_the_node_budget_instead_of_hanging():
     occ = np.ones((6, 3), bool)
     occ[:, 1] = False  # a corridor without any pocket: two agents can never pass
     tasks = [AgentTask("a", (0.5, 1.5), (5.5, 1.5)), AgentTask("b", (5.5, 1.5), (0.5, 1.5))]
-    t0 = time.perf_counter()
-    with pytest.raises(PlanningBudgetError, match="max_nodes=200"):
-        plan_cbs(_grid(occ), tasks, CBSParams(max_nodes=200))
-    assert time.perf_counter() - t0 < 10.0
+    with pytest.raises(PlanningBudgetError, match=r"after 200 constraint-tree nodes"):
+        plan_cbs(_grid(occ), tasks, CBSParams(max_nodes=200, time_budget_s=1e9))
     with pytest.raises(PlanningBudgetError, match="time_budget_s=0.0"):
         plan_cbs(_grid(occ), tasks, CBSParams(time_budget_s=0.0))
 
@@ -205,12 +206,38 @@ def test_low_level_expansion_budget_raises():
         )
 
 
-def test_paper_scenario_plans_well_under_a_second():
+def test_paper_scenario_plans_with_a_small_search():
     spec = load_builtin("paper-static-a")
     grid = ground_grid(spec)
     r = spec.rovers[0]
-    t0 = time.perf_counter()
     plan = plan_cbs(grid, [AgentTask("rover_0", r.start, r.goal)])
-    assert time.perf_counter() - t0 < 0.5
+    # a single agent needs no constraint-tree search, and A* expands a small share of the
+    # 100 x 60 grid's cells
+    assert plan.nodes == 0 and plan.expansions < 0.1 * grid.occupied.size
     straight = math.dist(r.start, r.goal)
     assert straight <= plan.costs["rover_0"] < 1.3 * straight
+
+
+def test_axis_aligned_connectivity_gives_manhattan_paths():
+    occ = np.zeros((9, 7), bool)
+    occ[4, 1:6] = True
+    s, g = (1, 3), (7, 3)
+    for conn, step_ok in ((4, 1.0), (8, math.sqrt(2.0))):
+        plan = plan_cbs(
+            _grid(occ), [AgentTask("a", _centre(s), _centre(g))], CBSParams(connectivity_2d=conn)
+        )
+        steps = np.linalg.norm(np.diff(np.asarray(plan.paths["a"]), axis=0), axis=1)
+        assert steps.max() == pytest.approx(step_ok), conn
+        if conn == 4:
+            assert plan.costs["a"] == pytest.approx(6 + 2 * 3), (
+                "round the wall: 6 across, 3 up/down"
+            )
+    occ3 = np.zeros((5, 5, 3), bool)
+    plan = plan_cbs(
+        _grid(occ3, z_levels=(0.5, 1.5, 2.5)),
+        [AgentTask("d", (0.5, 0.5, 0.5), (4.5, 4.5, 2.5))],
+        CBSParams(connectivity_3d=6),
+    )
+    assert plan.costs["d"] == pytest.approx(4 + 4 + 2)
+    with pytest.raises(ValueError, match="connectivity_2d must be one of"):
+        CBSParams(connectivity_2d=6)

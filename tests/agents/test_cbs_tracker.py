@@ -56,10 +56,12 @@ def test_cbs_drone_and_rover_reach_their_goals(spec):
     finally:
         env.close()
     infos = out["infos"]
-    reasons = {a: i["termination_reason"] for a, i in infos.items()}
+    reasons = {
+        a: hetswarm_marl.termination_reason_name(i["termination_reason"]) for a, i in infos.items()
+    }
     assert set(reasons.values()) == {"goal"}, reasons
     for info in infos.values():
-        assert info["collided_with"] is None
+        assert hetswarm_marl.collision_kind_name(info["collided_with"]) is None
         assert info["goal_distance"] < spec.goal_tolerance_m
         assert info["t"] < spec.time_limit_s
     d, r = spec.drones[0], spec.rovers[0]
@@ -79,7 +81,10 @@ def test_two_drones_two_rovers_joint_plans_reach_goals_without_collision():
         out = _run(env, team, int(spec.time_limit_s * env.config.sim.ctrl_hz) + 5)
     finally:
         env.close()
-    reasons = {a: i["termination_reason"] for a, i in out["infos"].items()}
+    reasons = {
+        a: hetswarm_marl.termination_reason_name(i["termination_reason"])
+        for a, i in out["infos"].items()
+    }
     assert set(reasons.values()) == {"goal"}, reasons
 
 

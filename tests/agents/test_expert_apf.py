@@ -142,8 +142,27 @@ def test_escape_engages_only_after_a_stall_and_keeps_its_side():
     assert not esc.active
 
 
+def test_drone_speed_is_the_force_it_feels():
+    """Attraction alone gives the cruise speed; repulsion adding along the way makes the drone
+    faster (the paper: agents move faster near obstacles), up to force_clip * cruise / k_att."""
+    pol = ExpertDronePolicy(LAYOUT, P)
+    pol.predict(_drone_obs(goal=(3.0, 0.0, 0.0)))
+    assert pol.diagnostics["commanded_speed"] == pytest.approx(P.cruise_speed)
+    # obstacle surface 0.2 m behind and a little beside: its push adds along the way
+    behind = (-0.2, 0.05, math.hypot(0.2, 0.05), 0, 0, 0.2, 0, 1)
+    act, _ = pol.predict(_drone_obs(goal=(3.0, 0.0, 0.0), obstacles=[behind]))
+    speed = pol.diagnostics["commanded_speed"]
+    assert speed > 1.5 * P.cruise_speed
+    assert speed == pytest.approx(math.hypot(act[0], act[1]), rel=1e-6)
+    assert speed <= P.force_clip * P.cruise_speed / P.k_att + 1e-9
+    assert pol.diagnostics["apf_force"] > P.force_clip  # reported before the clip
+    saturated = ExpertDronePolicy(LAYOUT, APFParams(force_clip=P.k_att))  # the old law
+    saturated.predict(_drone_obs(goal=(3.0, 0.0, 0.0), obstacles=[behind]))
+    assert saturated.diagnostics["commanded_speed"] == pytest.approx(P.cruise_speed)
+
+
 def test_paper_faithful_defaults():
-    assert (P.k_att, P.k_rep, P.d_safe, P.force_clip) == (1.5, 1.5, 0.45, 1.5)
+    assert (P.k_att, P.k_rep, P.d_safe, P.force_clip) == (1.5, 1.5, 0.45, 3.0)
     assert P.escape is False
     with pytest.raises(ValueError, match="d_min"):
         APFParams(d_min=0.5)

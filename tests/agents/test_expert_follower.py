@@ -171,3 +171,71 @@ def test_turn_guard_stops_turning_with_a_corner_against_a_static_obstacle():
     assert turn_guard([far], 0.0, 0.0, 1.0, 0.0, 0.3, 1.5, p) == (0.3, 1.5)
     moving = Obstacle(0.4, 0.0, 0.2, 0.3, 0.0)  # left to the moving-obstacle check
     assert turn_guard([moving], 0.0, 0.0, 1.0, 0.0, 0.3, 1.5, p) == (0.3, 1.5)
+
+
+def test_only_low_obstacles_link_unless_tall_links_are_on():
+    tall = _entry(0.6, 0.0, 0.2)
+    tall[6] = 0.0  # is_low = 0
+    paper = ObstacleLinks(ObstacleLinkParams(tall=False), DT)
+    paper.update(tall, 0, 1, 0.0, 0.0, 0.35)
+    assert not paper.linked
+    default = ObstacleLinks(ObstacleLinkParams(tall=True), DT)
+    default.update(tall, 0, 1, 0.0, 0.0, 0.35)
+    assert default.linked
+
+
+def test_a_closing_mover_links_earlier_by_its_closing_speed():
+    p = ObstacleLinkParams(tall=False)
+    d = p.enter_radius + 0.3  # beyond the fixed trigger radius
+    approaching = _entry(d, 0.0, 0.2, vx=-0.4)  # closes at 0.4 m/s: 0.4 m earlier
+    links = ObstacleLinks(p, DT)
+    links.update(approaching, 0, 1, 0.0, 0.0, 0.35)
+    assert links.linked
+    receding = _entry(d, 0.0, 0.2, vx=0.4)
+    links = ObstacleLinks(p, DT)
+    links.update(receding, 0, 1, 0.0, 0.0, 0.35)
+    assert not links.linked
+    fixed = ObstacleLinks(ObstacleLinkParams(tall=False, react_time=0.0), DT)
+    fixed.update(approaching, 0, 1, 0.0, 0.0, 0.35)
+    assert not fixed.linked
+
+
+def _relative_clearance(links, px, py, ax, ay, ob, horizon=1.0):
+    """Closest approach of the way to the aim, in the frame of the moving ``ob``."""
+    rx, ry = ax - px - ob.vx * horizon, ay - py - ob.vy * horizon
+    return _segment_clearance(0.0, 0.0, rx, ry, ob.cx - px, ob.cy - py)
+
+
+def test_a_crossing_mover_is_passed_in_its_own_frame():
+    """A mover crosses the way from the left: the chosen way keeps clear of its deflection
+    circle as it moves on (a static-geometry tangent would not)."""
+    links = ObstacleLinks(LP, DT)
+    links.update(_entry(0.6, 0.35, 0.2, vy=-0.3), 0, 1, 0.0, 0.0, 0.35)
+    assert links.linked and links.moving_linked
+    ob = links.links[0]
+    ax, ay = links.steer(0.0, 0.0, 0.5, 0.0)
+    assert _relative_clearance(links, 0.0, 0.0, ax, ay, ob) >= 0.2 + links.deflection - 1e-6
+    static = ObstacleLinks(ObstacleLinkParams(relative=False), DT)
+    static.update(_entry(0.6, 0.35, 0.2, vy=-0.3), 0, 1, 0.0, 0.0, 0.35)
+    sx, sy = static.steer(0.0, 0.0, 0.5, 0.0)
+    assert _relative_clearance(static, 0.0, 0.0, sx, sy, ob) < 0.2 + links.deflection
+
+
+def test_a_mover_that_turns_back_gets_its_side_chosen_again():
+    links = ObstacleLinks(LP, DT)
+    links.update(_entry(0.6, 0.3, 0.2, vy=-0.24), 0, 1, 0.0, 0.0, 0.35)
+    links.steer(0.0, 0.0, 0.5, 0.0)
+    assert links.links[0].side != 0.0
+    links.update(_entry(0.6, 0.29, 0.2, vy=-0.24), 0, 1, 0.0, 0.0, 0.35)
+    assert links.links[0].side != 0.0  # same motion: side kept
+    links.update(_entry(0.6, 0.28, 0.2, vy=0.24), 0, 1, 0.0, 0.0, 0.35)
+    assert links.links[0].side == 0.0  # it turned back: choose again
+
+
+def test_tracker_may_reverse_to_an_aim_behind():
+    p = RoverTrackerParams()
+    assert track_point(-0.6, 0.1, 1.0, 0.0, p) == (0.0, pytest.approx(p.k_heading * 2.976, rel=1e-2))
+    v, w = track_point(-0.6, 0.1, 1.0, 0.0, p, reverse_ok=True)
+    assert v < 0.0
+    v, _ = track_point(1.0, 0.0, 1.0, 0.0, p, speed=0.2)  # a given speed replaces rho / tau
+    assert v == pytest.approx(0.2)

@@ -161,8 +161,8 @@ def test_team_covers_every_agent_and_acts_in_its_space(n_drones, n_rovers):
                 assert env.action_space(a).contains(act)
                 actions[a] = act
             obs, *_ = env.step(actions)
-        offsets = [team[r]._default_offset for r in env.possible_agents if r.startswith("rover")]
-        assert len(set(offsets)) == (1 if n_drones == n_rovers else n_rovers)
+        trails = [team[r]._trail for r in env.possible_agents if r.startswith("rover")]
+        assert len(set(trails)) == (1 if n_drones == n_rovers else n_rovers)
     finally:
         env.close()
 

@@ -1,5 +1,5 @@
-"""The expert team in the env: it solves every builtin static scenario without a collision, and
-(slow) the 30-run dynamic sweep at the paper's success rate."""
+"""The expert team in the env: both profiles solve every builtin static scenario without a
+collision, and (slow) the default one the 30-run dynamic sweep at the paper's success rate."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ from agents.expert import make_expert_team
 from hetswarm_marl.scenarios import get_suite
 
 
-def _episode(env, spec) -> dict:
+def _episode(env, spec, profile: str = "default") -> dict:
     """One bounded episode of the expert team; outcome and per-agent smallest clearance (m)."""
-    team = make_expert_team(env)
+    team = make_expert_team(env, profile)
     obs, infos = env.reset(seed=0, options={"scenario": spec})
     clearance = dict.fromkeys(env.possible_agents, math.inf)
     reason = None
@@ -27,7 +27,9 @@ def _episode(env, spec) -> dict:
         obs, _, _, _, infos = env.step(actions)
         for a, info in infos.items():
             clearance[a] = min(clearance[a], info["min_clearance"])
-        reason = infos[env.possible_agents[0]]["termination_reason"]
+        reason = hetswarm_marl.termination_reason_name(
+            infos[env.possible_agents[0]]["termination_reason"]
+        )
         if not env.agents:
             break
     return {"reason": reason, "clearance": clearance, "t": infos["drone_0"]["t"]}
@@ -40,9 +42,10 @@ def env():
     e.close()
 
 
+@pytest.mark.parametrize("profile", ["default", "paper"])
 @pytest.mark.parametrize("spec", get_suite("paper-static"), ids=lambda s: s.name)
-def test_expert_solves_every_static_scenario(env, spec):
-    out = _episode(env, spec)
+def test_expert_solves_every_static_scenario(env, spec, profile):
+    out = _episode(env, spec, profile)
     assert out["reason"] == "goal", out
     assert min(out["clearance"].values()) > 0.15
     assert out["t"] < 45.0  # paper: about 25 s for 8-9 m routes

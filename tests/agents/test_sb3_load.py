@@ -1,20 +1,37 @@
-"""agents.sb3.load_policy: a trained run (or model zip) is a Policy; bad files fail at load."""
+"""agents.sb3.load_policy: a trained run (or model zip) is a Policy; bad files fail at load;
+loading never unpickles (rigged folders run nothing) unless the pickle opt-in is given."""
 
 from __future__ import annotations
 
+import base64
+import io
+import json
+import logging
+import pickle
 import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
+import yaml
 
 import hetswarm_marl
 from agents.base import Policy
 from agents.expert import make_expert_team
 from agents.residual import ResidualPolicy
-from agents.sb3 import SB3Policy, latest_checkpoint, load_policy
+from agents.sb3 import (
+    SB3Policy,
+    algo_class,
+    latest_checkpoint,
+    learner_spaces,
+    load_policy,
+    save_stats,
+    stats_for,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -127,3 +144,244 @@ def test_zero_residual_policy_is_the_expert(env):
         b, _ = expert.predict(obs["drone_0"])
         np.testing.assert_array_equal(a, b)
         obs, *_ = env.step({"drone_0": a, "rover_0": np.zeros(2, np.float32)})
+
+
+# --- loading never unpickles (issue 11, item 4) ---------------------------------------------
+
+
+class TouchOnUnpickle:
+    """Unpickling this runs ``Path.touch(marker)``: a stand-in for any code a file may carry."""
+
+    def __init__(self, marker: Path):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (Path.touch, (self.marker,))
+
+
+class SpacesOnly(gym.Env):
+    """A stand-in env with a learner's spaces, to build and save SB3 models."""
+
+    def __init__(self, obs_space, act_space):
+        self.observation_space, self.action_space = obs_space, act_space
+
+    def reset(self, *, seed=None, options=None):
+        return self.observation_space.sample(), {}
+
+    def step(self, action):
+        return self.observation_space.sample(), 0.0, True, False, {}
+
+
+CASES = {  # algo -> (mode, learner, net_arch)
+    "ppo": ("replace", "rover_0", {"pi": [32, 16], "vf": [24]}),
+    "sac": ("residual", "drone_0", [32, 32]),
+    "td3": ("replace", "drone_0", [16, 8]),
+}
+
+
+def _venv(obs_space, act_space):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    return DummyVecEnv([lambda: SpacesOnly(obs_space, act_space)])
+
+
+def _model_dir(root: Path, algo: str, env) -> Path:
+    """A model folder as training writes it: config.yaml, model.zip, .pkl and .npz statistics
+    (non-trivial: random means and variances, clipping at 5)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    mode, learner, net_arch = CASES[algo]
+    cfg = {
+        "algo": algo,
+        "mode": mode,
+        "learner": learner,
+        "env": {"action_repeat": 1},
+        "residual": {"scale": 0.5, "include_base_action": True},
+        "normalize": {"obs": True, "reward": False, "clip_obs": 5.0},
+        "hyper": {"policy_kwargs": {"net_arch": net_arch}},
+    }
+    obs_space, act_space = learner_spaces(env, learner, cfg)
+    stats = VecNormalize(_venv(obs_space, act_space), norm_reward=False, clip_obs=5.0)
+    rng = np.random.default_rng(3)
+    stats.obs_rms.mean = rng.normal(0.0, 2.0, obs_space.shape)
+    stats.obs_rms.var = rng.uniform(0.05, 4.0, obs_space.shape)
+    extra = {} if algo == "ppo" else {"buffer_size": 64, "learning_starts": 0}
+    model = algo_class(algo)(
+        "MlpPolicy", stats, seed=0, device="cpu", policy_kwargs={"net_arch": net_arch}, **extra
+    )
+    out = root / algo
+    out.mkdir()
+    model.save(out / "model.zip")
+    stats.save(str(out / "vecnormalize.pkl"))
+    save_stats(stats, out / "vecnormalize.npz")
+    (out / "config.yaml").write_text(yaml.safe_dump(cfg))
+    return out
+
+
+@pytest.fixture(scope="module")
+def model_dirs(tmp_path_factory):
+    env = hetswarm_marl.parallel_env(scenario="dynamic")
+    root = tmp_path_factory.mktemp("models")
+    dirs = {algo: _model_dir(root, algo, env) for algo in CASES}
+    env.close()
+    return dirs
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    shutil.copytree(src, dst)
+    return dst
+
+
+def _rewrite_zip(zip_path: Path, change) -> None:
+    """Rewrite a zip with ``change(entries)`` applied to its {name: bytes}."""
+    with zipfile.ZipFile(zip_path) as z:
+        entries = {name: z.read(name) for name in z.namelist()}
+    change(entries)
+    with zipfile.ZipFile(zip_path, "w") as z:
+        for name, raw in entries.items():
+            z.writestr(name, raw)
+
+
+def _rig_data_entry(zip_path: Path, marker: Path) -> None:
+    """Add a cloudpickled payload to the zip's ``data`` entry, as SB3 stores objects."""
+
+    def rig(entries: dict) -> None:
+        data = json.loads(entries["data"])
+        payload = base64.b64encode(pickle.dumps(TouchOnUnpickle(marker))).decode()
+        data["rigged"] = {":type:": "<class 'object'>", ":serialized:": payload}
+        entries["data"] = json.dumps(data).encode()
+
+    _rewrite_zip(zip_path, rig)
+
+
+def _rig_folder(folder: Path, marker: Path) -> None:
+    _rig_data_entry(folder / "model.zip", marker)
+    (folder / "vecnormalize.pkl").write_bytes(pickle.dumps(TouchOnUnpickle(marker)))
+
+
+def _net(policy):
+    return policy.residual if isinstance(policy, ResidualPolicy) else policy
+
+
+def test_the_rig_runs_code_through_sb3s_own_load(model_dirs, tmp_path):
+    """The rigged files below really carry code: SB3's ``load`` runs it."""
+    folder = _copy(model_dirs["ppo"], tmp_path / "rigged")
+    marker = tmp_path / "ran"
+    _rig_folder(folder, marker)
+    algo_class("ppo").load(str(folder / "model.zip"), device="cpu")
+    assert marker.exists()
+
+
+def test_rigged_model_folder_loads_without_running_its_code(model_dirs, env, tmp_path):
+    folder = _copy(model_dirs["ppo"], tmp_path / "rigged")
+    marker = tmp_path / "ran"
+    _rig_folder(folder, marker)
+    policy = load_policy(folder, env, "rover_0")
+    obs, _ = env.reset(seed=0)
+    action, _ = policy.predict(obs["rover_0"])
+    assert env.action_space("rover_0").contains(action)
+    assert not marker.exists(), "loading the model folder ran code from its files"
+
+
+def test_rigged_statistics_without_npz_are_refused_unread(model_dirs, env, tmp_path):
+    folder = _copy(model_dirs["sac"], tmp_path / "rigged")
+    marker = tmp_path / "ran"
+    _rig_folder(folder, marker)
+    (folder / "vecnormalize.npz").unlink()
+    with pytest.raises(ValueError, match=r"rigged: config.yaml says observations are normal"):
+        load_policy(folder, env, "drone_0")
+    assert not marker.exists()
+
+
+def test_rigged_weights_and_object_arrays_are_refused(model_dirs, env, tmp_path):
+    import torch
+
+    marker = tmp_path / "ran"
+    folder = _copy(model_dirs["ppo"], tmp_path / "weights")
+    buf = io.BytesIO()
+    torch.save({"log_std": TouchOnUnpickle(marker)}, buf)
+    _rewrite_zip(
+        folder / "model.zip", lambda entries: entries.update({"policy.pth": buf.getvalue()})
+    )
+    with pytest.raises(ValueError, match="cannot load ppo model from .*model.zip"):
+        load_policy(folder, env, "rover_0")
+    folder = _copy(model_dirs["ppo"], tmp_path / "stats")
+    arrays = dict(np.load(folder / "vecnormalize.npz"))
+    arrays["obs_mean"] = np.array([TouchOnUnpickle(marker)], dtype=object)
+    np.savez(folder / "vecnormalize.npz", **arrays)
+    with pytest.raises(ValueError, match="cannot read normalisation statistics"):
+        load_policy(folder, env, "rover_0")
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("algo", list(CASES))
+def test_safe_load_acts_as_sb3s_own_load(model_dirs, env, algo):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    folder = model_dirs[algo]
+    mode, learner, _ = CASES[algo]
+    net = _net(load_policy(folder, env, learner))
+    model = algo_class(algo).load(str(folder / "model.zip"), device="cpu")
+    obs_space, act_space = model.observation_space, model.action_space
+    stats = VecNormalize.load(str(folder / "vecnormalize.pkl"), _venv(obs_space, act_space))
+    stats.training = False
+    rng = np.random.default_rng(7)
+    scale = 3.0 * np.sqrt(stats.obs_rms.var)
+    observations = rng.normal(stats.obs_rms.mean, scale, (20, *obs_space.shape)).astype(np.float32)
+    want = np.stack(
+        [model.predict(stats.normalize_obs(o), deterministic=True)[0] for o in observations]
+    )
+    got = np.stack([net.decide(o) for o in observations])
+    np.testing.assert_allclose(got, np.clip(want, -1, 1), rtol=0, atol=1e-6)
+    assert np.ptp(got, axis=0).max() > 1e-3, "the observations should give different actions"
+
+
+def test_normalised_model_without_statistics_is_refused(model_dirs, env, tmp_path):
+    folder = _copy(model_dirs["ppo"], tmp_path / "nostats")
+    (folder / "vecnormalize.npz").unlink()
+    (folder / "vecnormalize.pkl").unlink()
+    with pytest.raises(ValueError, match=r"nostats: .*normalize.obs: true.*no vecnormalize.npz"):
+        load_policy(folder, env, "rover_0")
+    with pytest.raises(ValueError, match=r"nostats: .*no vecnormalize.pkl"):
+        load_policy(folder, env, "rover_0", allow_pickle=True)
+
+
+@pytest.mark.parametrize("how", ["argument", "environment"])
+def test_pickle_opt_in_warns_and_loads_the_same_policy(model_dirs, env, how, caplog, monkeypatch):
+    folder = model_dirs["ppo"]
+    safe = load_policy(folder, env, "rover_0")
+    if how == "environment":
+        monkeypatch.setenv("HETSWARM_ALLOW_PICKLE", "1")
+    with caplog.at_level(logging.WARNING, logger="agents.sb3"):
+        pickled = load_policy(folder, env, "rover_0", allow_pickle=how == "argument")
+    assert any("pickle" in r.message and r.levelno == logging.WARNING for r in caplog.records)
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(pickled.decide(obs["rover_0"]), safe.decide(obs["rover_0"]))
+
+
+def test_no_warning_without_the_opt_in(model_dirs, env, caplog, monkeypatch):
+    monkeypatch.delenv("HETSWARM_ALLOW_PICKLE", raising=False)
+    with caplog.at_level(logging.WARNING, logger="agents.sb3"):
+        load_policy(model_dirs["ppo"], env, "rover_0")
+    assert not [r for r in caplog.records if "pickle" in r.message]
+
+
+def test_architecture_in_config_must_match_the_weights(model_dirs, env, tmp_path):
+    folder = _copy(model_dirs["td3"], tmp_path / "arch")
+    cfg = yaml.safe_load((folder / "config.yaml").read_text())
+    cfg["hyper"]["policy_kwargs"]["net_arch"] = [64, 64]
+    (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
+    with pytest.raises(ValueError, match=r"net_arch \[64, 64\] does not match the weights"):
+        load_policy(folder, env, "drone_0")
+
+
+def test_training_writes_npz_statistics_beside_every_model(runs):
+    for run in runs.values():
+        assert (run / "vecnormalize.npz").is_file() and (
+            run / "best" / "vecnormalize.npz"
+        ).is_file()
+        ckpts = sorted((run / "checkpoints").glob("ckpt_*_steps.zip"))
+        assert len(ckpts) >= 2  # the periodic one and the final one
+        for ckpt in ckpts:
+            assert stats_for(ckpt) is not None, f"no .npz statistics for {ckpt.name}"
+            assert stats_for(ckpt, ".pkl") is not None, "--resume reads the pickle"

@@ -2,24 +2,75 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
-from pettingzoo.test import api_test, max_cycles_test, parallel_api_test
+import pytest
+from pettingzoo.test import (
+    api_test,
+    max_cycles_test,
+    parallel_api_test,
+    parallel_seed_test,
+    seed_test,
+)
 from pettingzoo.utils.conversions import parallel_to_aec
 
 import hetswarm_marl
 from hetswarm_marl.envs import hetswarm_v0
 
+CONFIGS = [
+    pytest.param(mode, n_drones, n_rovers, id=f"{mode}-{n_drones}+{n_rovers}")
+    for mode in ("velocity", "low_level")
+    for n_drones, n_rovers in ((1, 1), (2, 2), (1, 3))
+]
+"""Action mode x team size (drones + rovers): every checker runs on each."""
 
-def test_parallel_api(quick_dynamic):
-    env = hetswarm_marl.parallel_env(scenario=quick_dynamic)
+
+@pytest.mark.parametrize(("mode", "n_drones", "n_rovers"), CONFIGS)
+def test_parallel_api(quick_dynamic, mode, n_drones, n_rovers):
+    env = hetswarm_marl.parallel_env(
+        scenario=quick_dynamic, action_mode=mode, n_drones=n_drones, n_rovers=n_rovers
+    )
+    assert len(env.possible_agents) == n_drones + n_rovers
     parallel_api_test(env, num_cycles=300)
     env.close()
 
 
-def test_aec_api_by_conversion(quick_dynamic):
-    env = parallel_to_aec(hetswarm_marl.parallel_env(scenario=quick_dynamic))
+@pytest.mark.parametrize(("mode", "n_drones", "n_rovers"), CONFIGS)
+def test_aec_api_by_conversion(quick_dynamic, mode, n_drones, n_rovers):
+    env = parallel_to_aec(
+        hetswarm_marl.parallel_env(
+            scenario=quick_dynamic, action_mode=mode, n_drones=n_drones, n_rovers=n_rovers
+        )
+    )
     api_test(env, num_cycles=200)
     env.close()
+
+
+@pytest.mark.parametrize(("mode", "n_drones", "n_rovers"), CONFIGS)
+def test_pettingzoo_parallel_seed_test(quick_dynamic, mode, n_drones, n_rovers):
+    """Two envs seeded alike give equal observations, rewards and infos, reset included (a NaN
+    info once made "Incorrect infos after reset")."""
+    make = functools.partial(
+        hetswarm_marl.parallel_env,
+        scenario=quick_dynamic,
+        action_mode=mode,
+        n_drones=n_drones,
+        n_rovers=n_rovers,
+    )
+    parallel_seed_test(make, num_cycles=100)
+
+
+@pytest.mark.parametrize(("mode", "n_drones", "n_rovers"), CONFIGS)
+def test_pettingzoo_aec_seed_test(quick_dynamic, mode, n_drones, n_rovers):
+    make = functools.partial(
+        hetswarm_marl.env,
+        scenario=quick_dynamic,
+        action_mode=mode,
+        n_drones=n_drones,
+        n_rovers=n_rovers,
+    )
+    seed_test(make, num_cycles=50)
 
 
 def test_max_cycles():

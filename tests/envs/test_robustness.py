@@ -17,14 +17,6 @@ import hetswarm_marl
 ZERO = {"drone_0": np.zeros(3), "rover_0": np.zeros(2)}
 
 
-@pytest.fixture
-def env(open_field):
-    e = hetswarm_marl.parallel_env(scenario=open_field)
-    e.reset(seed=0)
-    yield e
-    e.close()
-
-
 def test_missing_and_unknown_agent_keys_raise_keyerror_naming_them(env):
     with pytest.raises(KeyError, match="rover_0"):
         env.step({"drone_0": np.zeros(3)})

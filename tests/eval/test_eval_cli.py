@@ -56,7 +56,7 @@ def test_smoke_suite_end_to_end(tmp_path, capsys):
         "success_rate.ci95",
         "rover_0.min_clearance_m",
         "rover_0.path_length_m",
-        "rover_0.deviation_m",
+        "rover_0.deviation_from_leader_route_m",
         "drone_0.path_length_m",
         "rover_0.link_length_mean_m",
         "rover_0.max_speed_mps",
@@ -64,7 +64,7 @@ def test_smoke_suite_end_to_end(tmp_path, capsys):
         assert key in top, key
     assert top["drone_0.path_length_m"] == pytest.approx(0.0, abs=0.05)  # zero: hovers
     md = (out / "summary.md").read_text()
-    assert "95% CI" in md and "rover_0.deviation_m" in md
+    assert "95% CI" in md and "rover_0.deviation_from_leader_route_m" in md
     figs = sorted(p.name for p in (out / "figures").glob("*.png"))
     assert len(figs) == 4 and any("trajectory" in f for f in figs)
     printed = capsys.readouterr().out
@@ -72,7 +72,6 @@ def test_smoke_suite_end_to_end(tmp_path, capsys):
 
 
 def test_expert_end_to_end(tmp_path, short_scenarios):
-    pytest.importorskip("agents.expert")
     out = tmp_path / "expert"
     run(["--scenario", short_scenarios[0], "--workers", "1", "--out", str(out), "--no-figures"])
     (rec,) = records(out)

@@ -1,4 +1,4 @@
-"""Parts of the harness: statistics, summary rows, store, policies, recorder, paper report."""
+"""Parts of the harness: statistics, summary rows, store, policies, recorder, body clearance."""
 
 from __future__ import annotations
 
@@ -10,14 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import eval.policies as policies
 import hetswarm_marl
-from eval.app import RunOutcome
 from eval.config import RunConfig
 from eval.episode import Recorder, run_task
-from eval.paper import report_markdown
 from eval.policies import PolicyError, build_team, check_spec, parse_assignments
 from eval.runner import Worker
-from eval.stats import mean_ci, t975, wilson
+from eval.stats import mean_ci, paired_diff_ci, t975, wilson
 from eval.store import RunMismatch, open_run, read_records
 from eval.summary import markdown, summary_rows
 from eval.tasks import build_tasks, episode_seed
@@ -38,12 +37,23 @@ def test_wilson_and_t_intervals():
     assert mean_ci([5.0])[1:] == (None, None, 1)
 
 
+def test_paired_difference_interval_uses_the_pairs_only():
+    a = [0.30, 0.32, 0.34, None, 0.40]
+    b = [0.35, 0.35, 0.35, 0.35, float("nan")]
+    mean, lo, hi, n = paired_diff_ci(a, b)  # pairs 0-2 only: differences -0.05, -0.03, -0.01
+    assert (mean, n) == (pytest.approx(-0.03), 3)
+    assert hi - mean == pytest.approx(4.303 * 0.02 / math.sqrt(3))
+    with pytest.raises(ValueError, match="pairs"):
+        paired_diff_ci([1.0], [1.0, 2.0])
+
+
 def _rec(i, scenario, success, ratio=None, **metrics):
     return {
         "key": f"s|{i}",
         "suite": "s",
         "index": i,
         "scenario": scenario,
+        "seed": i,
         "speed_ratio": ratio,
         "policies": "p",
         "success": success,
@@ -77,11 +87,12 @@ def test_store_refuses_another_run_and_repairs_a_torn_line(tmp_path):
     open_run(tmp_path, {"seed": 0})  # same identity: fine
     with pytest.raises(RunMismatch, match="seed"):
         open_run(tmp_path, {"seed": 1})
-    (tmp_path / "episodes.jsonl").write_text('{"key": "a"}\n{"key": "b"}\n{"ke')
-    assert [r["key"] for r in read_records(tmp_path)] == ["a", "b"]
-    assert (tmp_path / "episodes.jsonl").read_text() == '{"key": "a"}\n{"key": "b"}\n'
-    (tmp_path / "episodes.jsonl").write_text('{"key": "a"}\ngarbage\n{"key": "b"}\n')
-    with pytest.raises(RunMismatch, match="damaged"):
+    a, b = (json.dumps(_rec(i, "x", True)) + "\n" for i in range(2))
+    (tmp_path / "episodes.jsonl").write_text(a + b + '{"ke')
+    assert [r["key"] for r in read_records(tmp_path)] == ["s|0", "s|1"]
+    assert (tmp_path / "episodes.jsonl").read_text() == a + b
+    (tmp_path / "episodes.jsonl").write_text(a + "garbage\n" + b)
+    with pytest.raises(RunMismatch, match="line 2 is not JSON; the file is damaged"):
         read_records(tmp_path)
 
 
@@ -93,7 +104,7 @@ def test_episode_seeds_depend_on_seed_and_index_only():
     assert [t.seed for t in build_tasks(replace(cfg, workers=2))] == seeds
 
 
-def test_policy_specs_and_missing_hooks(tmp_path):
+def test_policy_specs_and_missing_hooks(tmp_path, monkeypatch):
     agents = ["drone_0", "rover_0"]
     assert parse_assignments([], agents) == {"drone_0": "expert", "rover_0": "expert"}
     assert parse_assignments(["rover_0=zero"], agents)["rover_0"] == "zero"
@@ -101,44 +112,115 @@ def test_policy_specs_and_missing_hooks(tmp_path):
         check_spec("nothing-like-this")
     model = tmp_path / "model.zip"
     model.write_bytes(b"")
-    try:
-        import agents.sb3  # noqa: F401
-    except ImportError:
-        with pytest.raises(PolicyError, match="agents.sb3.load_policy"):
-            check_spec(str(model))
-    else:
-        check_spec(str(model))  # exists and the hook imports
+    check_spec(str(model))  # exists and the hook (agents.sb3.load_policy) imports
+    monkeypatch.setitem(policies._HOOKS, "path", (("agents.no_such_loader",), "load_policy"))
+    with pytest.raises(PolicyError, match="needs agents.no_such_loader.load_policy"):
+        check_spec(str(model))
 
 
-def test_recorder_keeps_plans_of_policies_that_expose_them(short_scenarios):
+class _Reporter:
+    """A rover policy that drives forward and reports, as its plan, the position it read from
+    the observation it acted on (so an aligned record has zero planned deviation)."""
+
+    def __init__(self, layout, link_state=0.0):
+        self.at = layout.slices["position"].start
+        self.link_state = link_state
+        self.diagnostics: dict = {}
+
+    def reset(self):
+        self.diagnostics = {}
+
+    def predict(self, obs, deterministic=True):
+        x, y = float(obs[self.at]), float(obs[self.at + 1])
+        self.diagnostics = {"planned_x": x, "planned_y": y, "link_state": self.link_state}
+        return np.array([0.6, 0.0], np.float32), None
+
+
+def _record_steps(env, team, steps):
+    obs, infos = env.reset(seed=0)
+    rec = Recorder(list(env.possible_agents), team, {a: env.obs_layout(a) for a in env.agents})
+    rec.add(infos, obs)
+    for _ in range(steps):
+        actions = {a: team[a].predict(obs[a])[0] for a in env.agents}
+        rec.add_diagnostics()
+        obs, _, _, _, infos = env.step(actions)
+        rec.add(infos, obs)
+    return rec.trajectory(env, None)
+
+
+def test_recorder_keeps_policy_diagnostics_aligned_with_the_samples(short_scenarios, tmp_path):
+    from eval.episode import load_trajectory, trajectory_bytes
     from eval.tasks import load_scenario_arg
 
     spec = load_scenario_arg(short_scenarios[0])
     env = hetswarm_marl.parallel_env(scenario=spec)
     try:
         team = build_team(env, {"drone_0": "zero", "rover_0": "zero"}, spec, 0)
-
-        class Planner:  # a rover policy that says where it meant to be
-            planned_position = (1.0, -0.5)
-
-        team["rover_0"] = Planner()
-        obs, infos = env.reset(seed=0)
-        rec = Recorder(list(env.possible_agents), team)
-        rec.add(infos)
-        for _ in range(5):
-            obs, _, _, _, infos = env.step(
-                {a: np.zeros(env.action_space(a).shape) for a in env.agents}
-            )
-            rec.add(infos)
-        traj = rec.trajectory(env, None)
+        team["rover_0"] = _Reporter(env.obs_layout("rover_0"), link_state=1.0)
+        traj = _record_steps(env, team, 40)
     finally:
         env.close()
-    assert set(traj.planned) == {"rover_0"} and traj.planned["rover_0"].shape == (6, 2)
+    assert set(traj.diagnostics) == {"rover_0"}  # zero policies report nothing
+    assert traj.planned["rover_0"].shape == (41, 2)
+    assert np.isnan(traj.planned["rover_0"][-1]).all()  # no predict after the last step
+    assert np.isfinite(traj.headings["rover_0"]).all() and "drone_0" not in traj.headings
     out = episode_metrics(traj)
-    start = np.asarray(spec.rovers[0].start)
-    assert out["rover_0.planned_deviation_m"] == pytest.approx(
-        np.linalg.norm(start - (1.0, -0.5)), abs=0.05
+    assert out["rover_0.path_length_m"] > 0.3  # it moved, so a one-step shift would show
+    assert out["rover_0.deviation_planned_m"] == pytest.approx(0.0, abs=1e-6)
+    assert out["rover_0.disconnected_share"] == 1.0
+    assert out["rover_0.min_clearance_body_m"] < out["rover_0.min_clearance_m"]
+    path = tmp_path / "t.npz"
+    path.write_bytes(trajectory_bytes(traj, spec))
+    again, _ = load_trajectory(path)
+    assert episode_metrics(again) == out  # what the figures and re-summaries see
+
+
+def test_bad_policy_diagnostics_name_the_agent(short_scenarios):
+    from eval.tasks import load_scenario_arg
+
+    spec = load_scenario_arg(short_scenarios[0])
+    env = hetswarm_marl.parallel_env(scenario=spec)
+    try:
+        team = build_team(env, {"drone_0": "zero", "rover_0": "zero"}, spec, 0)
+        team["rover_0"] = _Reporter(env.obs_layout("rover_0"), link_state="linked")
+        with pytest.raises(TypeError, match=r"rover_0: policy.diagnostics\['link_state'\]"):
+            _record_steps(env, team, 2)
+    finally:
+        env.close()
+
+
+def test_body_clearance_is_zero_where_the_rover_touches_a_low_obstacle():
+    from hetswarm_marl.scenarios.spec import AgentSpec, ObstacleSpec, ScenarioSpec
+
+    spec = ScenarioSpec(
+        name="bump",
+        drones=(AgentSpec(start=(0.0, 2.0), goal=(5.0, 2.0)),),
+        rovers=(AgentSpec(start=(0.0, 0.0), goal=(5.0, 0.0)),),
+        obstacles=(ObstacleSpec(kind="low", position=(1.5, 0.0), radius=0.2),),
+        time_limit_s=10.0,
     )
+    env = hetswarm_marl.parallel_env(scenario=spec)
+    try:
+        team = {"drone_0": build_team(env, {"drone_0": "zero"}, spec, 0)["drone_0"]}
+        team["rover_0"] = _Reporter(env.obs_layout("rover_0"))
+        obs, infos = env.reset(seed=0)
+        rec = Recorder(list(env.possible_agents), team, {a: env.obs_layout(a) for a in env.agents})
+        rec.add(infos, obs)
+        for _ in range(480):  # bounded: 10 s
+            actions = {a: team[a].predict(obs[a])[0] for a in env.agents}
+            obs, _, _, _, infos = env.step(actions)
+            rec.add(infos, obs)
+            if not env.agents:
+                break
+        traj = rec.trajectory(env, "collision")
+    finally:
+        env.close()
+    assert traj.collided_with["rover_0"][-1] == "low"
+    out = episode_metrics(traj)
+    # the chassis front (0.18 m ahead of the centre) touched it: centre clearance ~0.18 m
+    assert out["rover_0.min_clearance_m"] == pytest.approx(0.18, abs=0.03)
+    assert out["rover_0.min_clearance_body_m"] == pytest.approx(0.0, abs=0.02)
+    assert out["failure_cause"] == "static_obstacle"
 
 
 def test_metric_clearance_matches_the_env_infos(short_scenarios):
@@ -176,39 +258,6 @@ def test_frame_sampler_stays_under_its_cap():
     assert 5 <= len(s.frames) <= 10 and s.stride >= 64
 
 
-def test_paper_report_puts_measured_values_beside_the_paper(tmp_path):
-    def outcome(records):
-        return RunOutcome(tmp_path, records, summary_rows(records), len(records), 1.0, ())
-
-    static = [
-        _rec(
-            i,
-            f"paper-static-{c}",
-            True,
-            **{
-                "rover_0.deviation_near_low_m": 0.41,
-                "drone_0.path_length_m": 8.5,
-                "completion_time_s": 26.0,
-                "rover_0.min_clearance_m": 0.27,
-                "drone_0.min_clearance_m": 0.33,
-            },
-        )
-        for i, c in enumerate("abcd")
-    ]
-    dynamic = [_rec(i, f"paper-dynamic-{i}", i != 0) for i in range(10)]
-    text = report_markdown(
-        {"expert-static": outcome(static), "expert-dynamic": outcome(dynamic)},
-        "agents.cbs missing",
-        0,
-    )
-    assert "90% (27/30)" in text and "90% (9/10)" in text
-    assert "| a | 0.45 | 0.41 |" in text
-    assert "8.18 / 8.50" in text and "25.05 / 26.00" in text
-    assert "CBS not run: agents.cbs missing" in text
-    assert "0.25 / 0.27" in text and "0.38 / 0.33" in text
-    assert "n/a" in text  # the dynamic cases and CBS were not run
-
-
 def test_ray_backend_gives_the_same_records(tmp_path, short_scenarios):
     pytest.importorskip("ray")
     from eval.runner import run
@@ -237,7 +286,7 @@ def test_ray_backend_gives_the_same_records(tmp_path, short_scenarios):
 
 
 def test_a_policy_without_a_plan_is_a_failed_episode(monkeypatch, short_scenarios):
-    errors = pytest.importorskip("agents.cbs.errors")
+    import agents.cbs.errors as errors
     import eval.episode as episode
 
     def no_plan(*args, **kwargs):

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import pytest
 
+import hetswarm_marl
+
 TASK_CHECK = """
 import json
 from torchrl.envs.utils import check_env_specs
@@ -39,7 +41,7 @@ def test_task_class_specs(python, run_python, last_json):
     assert out["obs"] == {"drone": [1, 81], "rover": [2, 86]}
     assert out["act"] == {"drone": [1, 3], "rover": [2, 2]}
     assert out["state"] == [81 + 2 * 86]
-    assert "termination_reason" in out["info"]
+    assert out["info"] == sorted(hetswarm_marl.INFO_KEYS)  # the raw env's infos, no adapter
 
 
 @pytest.mark.parametrize("algorithm", ["mappo", "masac"])

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import hetswarm_marl
+
 pytest.importorskip("supersuit")
 pytest.importorskip("stable_baselines3")
 
@@ -37,7 +39,7 @@ def test_own_vec_env_autoresets_and_keeps_the_episode_outcome():
             break
     assert dones.all()
     for info in infos:
-        assert info["termination_reason"] == "time_limit"
+        assert hetswarm_marl.termination_reason_name(info["termination_reason"]) == "time_limit"
         assert info["TimeLimit.truncated"] is True
         assert info["terminal_observation"].shape == venv.observation_space.shape
     assert obs.shape == (4, 88) and rewards.dtype == np.float32

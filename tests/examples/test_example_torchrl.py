@@ -9,8 +9,37 @@ import pytest
 pytest.importorskip("torchrl")
 pytest.importorskip("tensordict")
 
+import torch  # noqa: E402
 import torchrl_mappo  # noqa: E402
+from torchrl.envs.libs.pettingzoo import PettingZooWrapper  # noqa: E402
 from torchrl.envs.utils import check_env_specs  # noqa: E402
+
+import hetswarm_marl  # noqa: E402
+from hetswarm_marl.scenarios import family_config  # noqa: E402
+
+
+@pytest.mark.parametrize("mode", ["velocity", "low_level"])
+def test_raw_env_passes_check_env_specs_without_an_adapter(mode):
+    """The env itself, no wrapper of ours: its infos are numbers with fixed keys (strings and
+    None once gave "Could not infer dtype of NoneType")."""
+    raw = hetswarm_marl.parallel_env(
+        scenario=family_config("dynamic", time_limit_s=0.5), action_mode=mode, n_rovers=2
+    )
+    env = PettingZooWrapper(env=raw, return_state=True, seed=0)
+    check_env_specs(env)
+    for group in ("drone", "rover"):
+        assert set(env.observation_spec[group, "info"].keys()) == set(hetswarm_marl.INFO_KEYS)
+    td = env.rollout(40, break_when_any_done=False)  # 24 steps per episode: crosses a reset
+    info = td["next", "rover", "info"]
+    for key in hetswarm_marl.INFO_KEYS:
+        assert torch.isfinite(info[key]).all(), key
+    assert set(td["next", "drone", "info", "link_valid"].unique().tolist()) == {0.0}
+    assert set(info["link_valid"].unique().tolist()) == {1.0}
+    done = td["next", "done"].squeeze(-1)
+    codes = info["termination_reason"][done].flatten()  # 0-d float32 tensors
+    reasons = {hetswarm_marl.termination_reason_name(c) for c in codes}
+    assert reasons and None not in reasons  # every finished episode says why it ended
+    env.close()
 
 
 @pytest.mark.parametrize(("n_drones", "n_rovers"), [(1, 1), (2, 3)])

@@ -12,6 +12,7 @@ import pettingzoo
 import pytest
 
 import agents.registration as gym_reg
+import hetswarm_marl
 import hetswarm_marl.registration as reg
 from hetswarm_marl.scenarios import family_config
 
@@ -50,7 +51,7 @@ def test_gymnasium_make_single_agent_views(env_id, learner, partners):
         if terminated or truncated:
             break
     assert terminated or truncated  # 0.5 s at 48 Hz: 24 steps
-    assert info["termination_reason"] is not None
+    assert hetswarm_marl.termination_reason_name(info["termination_reason"]) is not None
     env.close()
 
 

@@ -17,21 +17,29 @@ SAC_TINY = {"learning_starts": 16, "buffer_size": 1000, "batch_size": 16}
 
 
 def tiny(out, **over) -> TrainConfig:
+    """The smoke config; off-policy algorithms get their own tiny budget (the smoke file's
+    ``hyper`` holds PPO arguments, which SAC and TD3 refuse)."""
     raw = merge(load_yaml("train/configs/smoke.yaml"), {"out": str(out), **over})
+    if raw.get("algo") in ("sac", "td3") and "hyper" not in over:
+        raw["hyper"] = SAC_TINY
     return TrainConfig.from_dict(raw)
 
 
-def _params(path):
-    model = algo_class("ppo").load(str(path), device="cpu")
+def _params(path, algo: str = "ppo"):
+    model = algo_class(algo).load(str(path), device="cpu")
     return {k: v.clone() for k, v in model.policy.state_dict().items()}
+
+
+def _stats(run):
+    """The saved normalisation statistics (``vecnormalize.npz``) as plain arrays."""
+    with np.load(run / "vecnormalize.npz", allow_pickle=False) as f:
+        return {k: f[k].copy() for k in f.files}
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 @pytest.mark.parametrize("mode,learner", [("replace", "rover_0"), ("residual", "drone_0")])
 def test_smoke_run_saves_loads_and_predicts(tmp_path, algo, mode, learner):
-    hyper = SAC_TINY if algo == "sac" else {}
     cfg = tiny(tmp_path / "run", algo=algo, mode=mode, learner=learner)
-    cfg = TrainConfig.from_dict(merge(cfg.to_dict(), {"hyper": hyper} if hyper else {}))
     out = train(cfg)
     for name in ("config.yaml", "model.zip", "vecnormalize.pkl", "eval.csv", "best/model.zip"):
         assert (out / name).is_file(), name
@@ -44,14 +52,24 @@ def test_smoke_run_saves_loads_and_predicts(tmp_path, algo, mode, learner):
     env.close()
 
 
-def test_same_seed_gives_the_same_parameters(tmp_path):
-    a = train(tiny(tmp_path / "a", seed=3))
-    b = train(tiny(tmp_path / "b", seed=3))
-    pa, pb = _params(a / "model.zip"), _params(b / "model.zip")
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_same_seed_gives_the_same_parameters_and_statistics(tmp_path, algo):
+    """A short run with a fixed seed reproduces its weights and its saved observation
+    statistics exactly; another seed changes both."""
+    a = train(tiny(tmp_path / "a", algo=algo, seed=3))
+    b = train(tiny(tmp_path / "b", algo=algo, seed=3))
+    pa, pb = _params(a / "model.zip", algo), _params(b / "model.zip", algo)
+    assert pa.keys() == pb.keys()
     assert all(torch.equal(pa[k], pb[k]) for k in pa)
-    c = train(tiny(tmp_path / "c", seed=4))
-    pc = _params(c / "model.zip")
+    sa, sb = _stats(a), _stats(b)
+    assert sa["obs_count"] > 1  # updated during the run, not the initial statistics
+    assert sa.keys() == sb.keys()
+    for k in sa:
+        np.testing.assert_array_equal(sa[k], sb[k], err_msg=k)
+    c = train(tiny(tmp_path / "c", algo=algo, seed=4))
+    pc, sc = _params(c / "model.zip", algo), _stats(c)
     assert not all(torch.equal(pa[k], pc[k]) for k in pa)
+    assert not np.array_equal(sa["obs_mean"], sc["obs_mean"])
 
 
 def test_resume_continues_the_step_count(tmp_path):
@@ -106,8 +124,7 @@ def test_gated_zero_init_residual_loads_as_the_expert(tmp_path, features):
     actions exactly; the loaded policy carries the gate recorded in the run's config."""
     hyper = SAC_TINY | {"learning_starts": 1000}  # no gradient step within 64 decisions
     residual = {"zero_init": True, "features": features, **ALWAYS_OPEN}
-    cfg = tiny(tmp_path / "g", algo="sac", residual=residual)
-    cfg = TrainConfig.from_dict(merge(cfg.to_dict(), {"hyper": hyper}))
+    cfg = tiny(tmp_path / "g", algo="sac", residual=residual, hyper=hyper)
     out = train(cfg)
     env = hetswarm_marl.parallel_env(scenario="dynamic")
     policy = load_policy(out, env, "drone_0")

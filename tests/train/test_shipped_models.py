@@ -1,20 +1,62 @@
-"""Every model shipped under ``models/`` loads as a Policy and acts inside its agent's space."""
+"""Every model shipped under ``models/`` loads as a Policy, without unpickling anything, and acts
+as SB3's own loader of the original files does, with the threat gate open and closed.
+
+The reference (``tests/data/shipped_models.npz``, written by ``python tools/convert_models.py
+--reference tests/data/shipped_models.npz``) holds, per model, observations recorded along an
+expert-team failure episode (four before the fast obstacle comes near, eight while it is within
+the gate's reach), the expert's action at each, and what SB3's ``load`` + ``VecNormalize.load``
+of the original pickles make of them.
+"""
 
 from __future__ import annotations
 
+import pickle
+import shutil
 from pathlib import Path
 
+import cloudpickle
 import numpy as np
 import pytest
 
 import hetswarm_marl
+from agents.residual import ResidualPolicy
 from agents.sb3 import load_policy, read_config
 
-MODELS = sorted(p for p in (Path(__file__).parents[2] / "models").iterdir() if p.is_dir())
+ROOT = Path(__file__).parents[2]
+MODELS = sorted(p for p in (ROOT / "models").iterdir() if p.is_dir())
+REFERENCE = ROOT / "tests" / "data" / "shipped_models.npz"
 
 
 def test_models_are_shipped():
     assert MODELS, "models/ holds no model directory"
+
+
+def reference(name: str) -> dict[str, np.ndarray]:
+    with np.load(REFERENCE, allow_pickle=False) as z:
+        ref = {k.split("__", 1)[1]: z[k] for k in z.files if k.startswith(f"{name}__")}
+    assert ref, f"{REFERENCE.name} has no reference for {name}; see the module docstring"
+    return ref
+
+
+def load(path: Path):
+    agent = read_config(path / "config.yaml")["learner"]
+    env = hetswarm_marl.parallel_env(scenario="failure")
+    policy = load_policy(path, env, agent)
+    env.close()
+    return policy
+
+
+class RecordedAction:
+    """A base policy that returns the expert's recorded action (the expert may evolve)."""
+
+    def __init__(self, action: np.ndarray):
+        self.action = np.asarray(action, np.float32)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.action.copy(), state
+
+    def reset(self) -> None:
+        return None
 
 
 @pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
@@ -36,3 +78,59 @@ def test_shipped_model_loads_and_acts(path):
         if not env.agents:
             break
     env.close()
+
+
+@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+def test_shipped_model_loads_without_unpickling(path, monkeypatch):
+    class Unpickled(Exception):
+        pass
+
+    def refuse(*args, **kwargs):
+        raise Unpickled("the loader unpickled a file")
+
+    for module, name in ((pickle, "load"), (pickle, "loads"), (cloudpickle, "loads")):
+        monkeypatch.setattr(module, name, refuse)
+    policy = load(path)
+    obs = reference(path.name)["raw_obs"][0]
+    assert np.all(np.isfinite(policy.predict(obs)[0]))
+
+
+@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+def test_shipped_network_acts_as_sb3s_own_loader(path):
+    ref = reference(path.name)
+    policy = load(path)
+    net = policy.residual if isinstance(policy, ResidualPolicy) else policy
+    got = np.stack([net.decide(obs) for obs in ref["learner_obs"]])
+    np.testing.assert_allclose(got, ref["net_action"], rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+def test_shipped_policy_acts_as_recorded_with_the_gate_open_and_closed(path):
+    ref = reference(path.name)
+    is_open = ref["gate_open"]
+    assert is_open.sum() >= 4 and (~is_open).sum() >= 2, "the reference must cover both"
+    policy = load(path)
+    residual = isinstance(policy, ResidualPolicy)
+    got = []
+    for raw, base in zip(ref["raw_obs"], ref["base_action"], strict=True):
+        if residual:
+            policy.base = RecordedAction(base)
+        policy.reset()
+        got.append(policy.predict(raw)[0])
+    got = np.stack(got)
+    np.testing.assert_allclose(got, ref["action"], rtol=0, atol=1e-6)
+    if residual and policy.gate is not None:
+        assert [policy.gate(o) for o in ref["raw_obs"]] == list(is_open)
+        correction = np.abs(got - ref["base_action"]).max(axis=1)
+        assert np.all(correction[is_open] > 1e-2), "the residual must act while the gate is open"
+        assert np.all(correction[~is_open] == 0), "a closed gate leaves the expert's action"
+
+
+@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+def test_shipped_model_without_its_statistics_is_refused(path, tmp_path):
+    folder = tmp_path / path.name
+    shutil.copytree(path, folder)
+    for stats in folder.glob("vecnormalize.*"):
+        stats.unlink()
+    with pytest.raises(ValueError, match=f"{path.name}: config.yaml says observations are norm"):
+        load(folder)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
@@ -112,5 +114,19 @@ def test_episode_ends_with_is_success_flag():
         if term or trunc:
             done = True
             break
-    assert done and info["is_success"] is False and info["termination_reason"] == "time_limit"
+    assert done and info["is_success"] is False
+    assert hetswarm_marl.termination_reason_name(info["termination_reason"]) == "time_limit"
+    view.close()
+
+
+def test_team_at_its_goals_ends_with_is_success_true(open_field):
+    """``is_success`` decodes the env's numeric ``termination_reason``."""
+    env = hetswarm_marl.parallel_env(scenario=replace(open_field, goal_tolerance_m=0.5))
+    view = SingleAgentEnv(env, "drone_0", _zero_partners(env, "drone_0"))
+    view.reset(seed=0)
+    env._goals[:, :2] = [[1.0, 0.0], [1.0, -0.5]]  # the starts: every agent is at its goal
+    _, _, terminated, truncated, info = view.step(np.zeros(3, np.float32))
+    assert terminated and not truncated
+    assert info["is_success"] is True
+    assert hetswarm_marl.termination_reason_name(info["termination_reason"]) == "goal"
     view.close()

@@ -1,5 +1,5 @@
 # Threat-gated residual on the drone's APF, PPO, learning from the compact goal-frame
-# threat view (hetswarm_marl/wrappers/threat_view.py: the fast obstacles, the two nearest
+# threat view (agents/residual/threat_view.py: the fast obstacles, the two nearest
 # obstacles, the expert's action, all in the route's frame; the correction is read in that
 # frame too). Gate, hold, scale and reward as in gated_residual_drone_ppo.yaml.
 algo: ppo

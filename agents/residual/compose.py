@@ -1,14 +1,18 @@
-"""``ResidualPolicy``: a base policy (the expert) plus a learned, scaled correction.
+"""Residual composition: ``executed = clip(base(obs) + scale * delta, -1, 1)``.
 
-``action = clip(base(obs) + scale * residual(obs'), -1, 1)`` with ``obs' = concat(obs,
-base(obs))`` when the residual was trained with the base action in its observation. The base
-is called on every observation (it keeps its own state); the residual decides every ``repeat``
-calls and its correction is held in between, exactly as ``ActionRepeat`` above
-``ResidualActionWrapper`` did in training. With a ``gate`` (``hetswarm_marl.wrappers.gate``) a
-decision that falls due while the gate is closed is a zero correction, and the gate is asked
-again at the next call, as ``GatedRepeat`` did in training. With a ``view``
-(``hetswarm_marl.wrappers.threat_view``) the residual sees ``view.observe(obs, base(obs))`` and
-its held correction is rotated by ``view.to_world`` at every call.
+``compose`` is the one composition rule, used by the training wrapper
+(``agents.residual.wrappers.ResidualActionWrapper``) and by the deployed ``ResidualPolicy``.
+
+``ResidualPolicy``: a base policy (the expert) plus a learned, scaled correction. The
+residual sees ``concat(obs, base(obs))`` when it was trained with the base action in its
+observation. The base is called on every observation (it keeps its own state); the residual
+decides every ``repeat`` calls and its correction is held in between, exactly as
+``ActionRepeat`` above ``ResidualActionWrapper`` did in training. With a ``gate``
+(``agents.residual.gate.ThreatGate``) a decision that falls due while the gate is closed is a
+zero correction, and the gate is asked again at the next call, as ``GatedRepeat`` did in
+training. With a ``view`` (``agents.residual.threat_view.ThreatView``) the residual sees
+``view.observe(obs, base(obs))`` and its held correction is rotated by ``view.to_world`` at
+every call.
 """
 
 from __future__ import annotations
@@ -17,9 +21,27 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 
 from agents.base import Policy
-from hetswarm_marl.wrappers.residual import compose
+
+
+def compose(base_action: np.ndarray, delta: np.ndarray, scale: float) -> np.ndarray:
+    """``clip(base + scale * delta, -1, 1)`` in float32 (the one composition rule)."""
+    base = np.asarray(base_action, dtype=np.float32)
+    out = base + np.float32(scale) * np.asarray(delta, dtype=np.float32)
+    return np.clip(out, -1.0, 1.0).astype(np.float32)
+
+
+def residual_observation_space(
+    obs_space: spaces.Box, action_space: spaces.Box, include_base_action: bool
+) -> spaces.Box:
+    """The learner's observation space of a residual policy (without a threat view)."""
+    if not include_base_action:
+        return obs_space
+    low = np.concatenate([obs_space.low, action_space.low]).astype(np.float32)
+    high = np.concatenate([obs_space.high, action_space.high]).astype(np.float32)
+    return spaces.Box(low, high, dtype=np.float32)
 
 
 class HeldPolicy:

@@ -14,7 +14,7 @@ find the fast obstacle among eight slots and learn every crossing once per route
 A drone's correction is read in the same frame (along the route, across it, vertical) and
 rotated back to the world frame at every env step; a rover's (speed, yaw rate) is already in
 its body frame and passes unchanged. The same object serves the training wrapper and the
-deployed ``agents.residual.ResidualPolicy``.
+deployed ``agents.residual.compose.ResidualPolicy``.
 """
 
 from __future__ import annotations

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import hetswarm_marl
+from agents.residual import ThreatView
 from hetswarm_marl.envs.layout import OBSTACLE_FEATURES
-from hetswarm_marl.wrappers import ThreatView
 
 VECTOR_FIELDS = ("velocity", "goal_rel", "heading", "leader_rel", "leader_vel")
 

@@ -10,7 +10,8 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import hetswarm_marl
 from agents.base import ZeroPolicy
 from agents.expert import make_expert_team
-from hetswarm_marl.wrappers import ResidualActionWrapper, SingleAgentEnv, compose
+from agents.residual import ResidualActionWrapper, compose
+from hetswarm_marl.wrappers import SingleAgentEnv
 
 
 class ConstantPolicy(ZeroPolicy):

@@ -9,17 +9,17 @@ import pytest
 
 import hetswarm_marl
 from agents.expert import make_expert_team
-from agents.residual import ResidualPolicy
-from hetswarm_marl.envs.layout import OBSTACLE_FEATURES
-from hetswarm_marl.scenarios.suites import get_suite
-from hetswarm_marl.wrappers import (
+from agents.residual import (
     GatedRepeat,
     GateParams,
     ResidualActionWrapper,
-    SingleAgentEnv,
+    ResidualPolicy,
     ThreatGate,
     ThreatView,
 )
+from hetswarm_marl.envs.layout import OBSTACLE_FEATURES
+from hetswarm_marl.scenarios.suites import get_suite
+from hetswarm_marl.wrappers import SingleAgentEnv
 
 REPEAT = 6
 

@@ -1,0 +1,149 @@
+"""Expert demonstrations on disk: Minari datasets written by ``python -m train.collect``.
+
+Format (one dataset = one learner agent of one suite):
+
+- each episode's ``observations`` are the learner's **raw** per-env-step observations
+  (``T + 1`` rows of the env's observation vector, reset observation first), ``actions`` the
+  learner's expert's action at each of the ``T`` env steps (48 Hz, no action repeat), rewards
+  the single-agent view's reward, ``infos`` the learner's numeric env infos (reset first), and
+  the episode ``seed``: reset the same view with that seed and step the actions to replay it;
+- the dataset metadata key ``hetswarm`` (``dataset_info``) records the learner, suite, first
+  seed, time limit, reward mode, expert digest and the suggested ``history``.
+
+The raw frames are stored, not stacks: the history length and the stride between frames (the
+learner's action repeat) are the loader's choice (``load_demonstrations``), so one dataset
+serves every ``history`` x ``action_repeat``.
+
+Minari finds datasets under ``MINARI_DATASETS_PATH`` (else ``~/.minari``); ``datasets_root``
+points it at a project folder for the duration of a block.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.imitation.history import check_history, stack_episode
+
+INFO_KEY = "hetswarm"
+"""The dataset metadata key holding ``dataset_info``."""
+DATA_FORMAT = 1
+DATASET_ID_RE = re.compile(r"^[A-Za-z0-9_.]+(?:-[A-Za-z0-9_.]+)*(?:/[A-Za-z0-9_.-]+)+-v\d+$")
+ROOT_ENV = "MINARI_DATASETS_PATH"
+
+
+def check_dataset_id(dataset_id: Any) -> str:
+    """``dataset_id`` if it has Minari's ``namespace/name-v<N>`` form, else ValueError."""
+    if not isinstance(dataset_id, str) or not DATASET_ID_RE.match(dataset_id):
+        raise ValueError(
+            f"dataset id {dataset_id!r:.60} is not of the form namespace/name-v<N> "
+            "(e.g. hetswarm/rover-smoke-v0)"
+        )
+    return dataset_id
+
+
+@contextlib.contextmanager
+def datasets_root(root: str | Path) -> Iterator[Path]:
+    """Point Minari at ``root`` (``MINARI_DATASETS_PATH``) inside the block, then restore."""
+    root = Path(root).resolve()
+    before = os.environ.get(ROOT_ENV)
+    os.environ[ROOT_ENV] = str(root)
+    try:
+        yield root
+    finally:
+        if before is None:
+            os.environ.pop(ROOT_ENV, None)
+        else:
+            os.environ[ROOT_ENV] = before
+
+
+def dataset_dir(root: str | Path, dataset_id: str) -> Path:
+    """Where Minari keeps ``dataset_id`` under ``root``."""
+    return Path(root) / check_dataset_id(dataset_id)
+
+
+def open_dataset(dataset_id: str, root: str | Path) -> Any:
+    """The Minari dataset ``dataset_id`` under ``root`` (``minari.load_dataset``); ValueError
+    if it is missing or was not written by ``train.collect``."""
+    import minari
+
+    where = dataset_dir(root, dataset_id)
+    if not (where / "data").is_dir():
+        raise ValueError(f"no Minari dataset {dataset_id!r} under {Path(root)} (looked in {where})")
+    with datasets_root(root):
+        dataset = minari.load_dataset(dataset_id)
+    dataset_info(dataset)
+    return dataset
+
+
+def dataset_info(dataset: Any) -> dict[str, Any]:
+    """The ``hetswarm`` metadata of a dataset (see the module docstring); ValueError if absent."""
+    info = dataset.storage.metadata.get(INFO_KEY)
+    if not isinstance(info, dict) or info.get("format") != DATA_FORMAT:
+        raise ValueError(
+            f"dataset {dataset.id!r} has no {INFO_KEY!r} metadata of format {DATA_FORMAT}: "
+            "not written by python -m train.collect"
+        )
+    return info
+
+
+@dataclass(frozen=True, eq=False)
+class Demonstrations:
+    """(observation, expert action) pairs: ``observations`` ``(N, k * n)`` stacked frames,
+    ``actions`` ``(N, m)``."""
+
+    observations: np.ndarray
+    actions: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.observations.ndim != 2 or self.actions.ndim != 2:
+            raise ValueError("observations and actions must be 2-D arrays")
+        if len(self.observations) != len(self.actions):
+            raise ValueError(
+                f"{len(self.observations)} observations but {len(self.actions)} actions"
+            )
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+    def concat(self, other: Demonstrations) -> Demonstrations:
+        """Both sets of pairs (DAgger's aggregation)."""
+        return Demonstrations(
+            np.concatenate([self.observations, other.observations]).astype(np.float32),
+            np.concatenate([self.actions, other.actions]).astype(np.float32),
+        )
+
+
+def episode_pairs(episode: Any, history: int, stride: int) -> Demonstrations:
+    """One recorded episode as pairs: the stacked observation before each step and the
+    expert's action at that step (the final observation has no action)."""
+    obs = np.asarray(episode.observations, dtype=np.float32)
+    actions = np.asarray(episode.actions, dtype=np.float32)
+    if obs.ndim != 2 or actions.ndim != 2 or len(obs) != len(actions) + 1:
+        raise ValueError(
+            f"episode {episode.id}: expected T+1 observations and T actions of one Box agent, "
+            f"got {obs.shape} and {actions.shape}"
+        )
+    return Demonstrations(stack_episode(obs[:-1], history, stride), actions)
+
+
+def load_demonstrations(
+    dataset_id: str, root: str | Path, history: int, stride: int = 1
+) -> tuple[Demonstrations, dict[str, Any]]:
+    """Every step of every episode of a ``train.collect`` dataset as pairs whose observations
+    stack ``history`` frames ``stride`` env steps apart, and the dataset's ``hetswarm`` info."""
+    history, stride = check_history(history), check_history(stride, "stride")
+    dataset = open_dataset(dataset_id, root)
+    parts = [episode_pairs(ep, history, stride) for ep in dataset.iterate_episodes()]
+    if not parts:
+        raise ValueError(f"dataset {dataset_id!r} has no episodes")
+    observations = np.concatenate([p.observations for p in parts])
+    actions = np.concatenate([p.actions for p in parts])
+    return Demonstrations(observations, actions), dataset_info(dataset)

@@ -1,0 +1,97 @@
+"""Observation history (frame stack) of a learner that imitates a stateful expert.
+
+The expert keeps state (link hysteresis, escape timers), so a memoryless policy cannot copy it
+from one observation; the learner sees its last ``k`` decision observations instead, oldest
+first, flattened to one vector of ``k * n`` values. At an episode start the history is filled
+with the first observation (gymnasium's ``FrameStackObservation`` with ``padding_type="reset"``
+followed by ``FlattenObservation`` gives the same vectors).
+
+One convention serves the three places that stack:
+
+- ``HistoryObservation``: a gymnasium wrapper, placed *above* ``ActionRepeat``, so consecutive
+  frames are one learner decision (``action_repeat`` env steps) apart;
+- ``FrameHistory``: the deployed policy's stacker (``agents.sb3.SB3Policy`` pushes one frame
+  per decision);
+- ``stack_episode``: an offline loader's stacker for an episode recorded at every env step,
+  with ``stride = action_repeat`` (frame ``t - j * stride``, clamped to the first).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+def check_history(k: Any, name: str = "history") -> int:
+    """``k`` as an int >= 1; ValueError naming ``name`` otherwise."""
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {k!r:.40}")
+    return int(k)
+
+
+def stacked_space(space: gym.spaces.Box, k: int) -> gym.spaces.Box:
+    """The Box of ``k`` flattened copies of a 1-D ``space`` (oldest first)."""
+    k = check_history(k)
+    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+        raise ValueError(f"a history needs a 1-D Box observation space, got {space}")
+    low = np.tile(space.low, k).astype(np.float32)
+    high = np.tile(space.high, k).astype(np.float32)
+    return gym.spaces.Box(low, high, dtype=np.float32)
+
+
+class FrameHistory:
+    """The last ``k`` pushed observations, flattened (see the module docstring)."""
+
+    def __init__(self, k: int):
+        self.k = check_history(k)
+        self._frames: deque[np.ndarray] = deque(maxlen=self.k)
+
+    def reset(self) -> None:
+        self._frames.clear()
+
+    def push(self, observation: np.ndarray) -> np.ndarray:
+        """Add one observation; returns the stacked vector (float32, ``k * n``)."""
+        obs = np.asarray(observation, dtype=np.float32)
+        if obs.ndim != 1:
+            raise ValueError(f"expected one observation of shape (n,), got shape {obs.shape}")
+        if self._frames and self._frames[-1].shape != obs.shape:
+            raise ValueError(
+                f"observation has {obs.size} values; the history holds {self._frames[-1].size}"
+            )
+        if not self._frames:
+            self._frames.extend(obs.copy() for _ in range(self.k))
+        else:
+            self._frames.append(obs.copy())
+        return np.concatenate(self._frames)
+
+
+class HistoryObservation(gym.ObservationWrapper):
+    """A 1-D Box env whose observation is its last ``k`` observations (``FrameHistory``)."""
+
+    def __init__(self, env: gym.Env, k: int):
+        super().__init__(env)
+        self.history = FrameHistory(k)
+        self.observation_space = stacked_space(env.observation_space, k)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self.history.reset()
+        return super().reset(seed=seed, options=options)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        return self.history.push(observation)
+
+
+def stack_episode(observations: np.ndarray, k: int, stride: int = 1) -> np.ndarray:
+    """Row ``t``: frames ``t - (k-1)*stride, ..., t - stride, t`` (clamped to frame 0) of an
+    episode's ``(T, n)`` observations, flattened to ``(T, k * n)``."""
+    k, stride = check_history(k), check_history(stride, "stride")
+    obs = np.asarray(observations, dtype=np.float32)
+    if obs.ndim != 2:
+        raise ValueError(f"expected observations of shape (T, n), got {obs.shape}")
+    t = np.arange(len(obs))
+    offsets = stride * np.arange(k - 1, -1, -1)
+    index = np.maximum(t[:, None] - offsets[None, :], 0)
+    return obs[index].reshape(len(obs), k * obs.shape[1])

@@ -1,0 +1,36 @@
+"""Residual learners: a trained correction on top of a base policy (the expert).
+
+Learner-side, failure-task features (their defaults quote the failure family's speeds); the
+env library ``hetswarm_marl`` knows nothing of them.
+
+- ``compose``: the composition rule and the deployed ``ResidualPolicy`` (``HeldPolicy``: a
+  decision held for ``repeat`` calls, shared with ``agents.sb3.SB3Policy``);
+- ``gate``: ``ThreatGate`` / ``GateParams``, open only while a fast obstacle is close;
+- ``threat_view``: ``ThreatView``, the compact goal-frame input of a threat residual;
+- ``wrappers``: the Gymnasium wrappers that train them (``ResidualActionWrapper``,
+  ``GatedRepeat``), above ``hetswarm_marl.wrappers.SingleAgentEnv``.
+"""
+
+from agents.residual.compose import (
+    HeldPolicy,
+    ResidualPolicy,
+    compose,
+    residual_observation_space,
+    single_observation,
+)
+from agents.residual.gate import GateParams, ThreatGate
+from agents.residual.threat_view import ThreatView
+from agents.residual.wrappers import GatedRepeat, ResidualActionWrapper
+
+__all__ = [
+    "GateParams",
+    "GatedRepeat",
+    "HeldPolicy",
+    "ResidualActionWrapper",
+    "ResidualPolicy",
+    "ThreatGate",
+    "ThreatView",
+    "compose",
+    "residual_observation_space",
+    "single_observation",
+]

@@ -1,0 +1,99 @@
+"""``python -m eval compare DIR_A DIR_B``: the paired difference of two runs' shared episodes,
+checked against hand-computed numbers on synthetic records."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from eval.cli import main
+from eval.summary import paired_rows
+
+A_WINS = range(8)  # A succeeds in episodes 0-7 of 10
+B_WINS = (0, 1, 2, 3, 4, 8)  # B in 0-4 and 8: A alone in 5, 6, 7; B alone in 8
+# differences 1, 1, 1, -1 and six 0: mean 0.2, sd sqrt(3.6 / 9), se 0.2; t(0.975, 9) = 2.262
+# -> 0.2 -/+ 0.4524: [-0.2524, +0.6524], printed in points as "+20.0 [-25.2, +65.2]"
+
+
+def _records(policies: str, wins, n: int = 10, suite: str = "failure") -> list[dict]:
+    out = []
+    for i in range(n):
+        ok = i in wins
+        rec = {
+            "key": f"{suite}|{i}|crossing|{100 + i}|{policies}",
+            "suite": suite,
+            "index": i,
+            "scenario": "crossing",
+            "seed": 100 + i,
+            "policies": policies,
+            "success": ok,
+            "speed_ratio": 1.0 if i < 5 else 2.0,
+            "completion_time_s": 20.0 + i if ok else None,
+        }
+        out.append(rec)
+    return out
+
+
+def _run(tmp_path, name: str, records: list[dict], tail: str = ""):
+    run = tmp_path / name
+    run.mkdir()
+    text = "".join(json.dumps(r) + "\n" for r in records) + tail
+    (run / "episodes.jsonl").write_text(text)
+    return run
+
+
+def test_paired_rows_give_the_difference_and_its_t_interval():
+    a, b = _records("drone_0=A", A_WINS), _records("drone_0=B", B_WINS)
+    overall = paired_rows(a, b)[0]
+    assert (overall["group"], overall["pairs"], overall["a_only"], overall["b_only"]) == (
+        "all",
+        10,
+        3,
+        1,
+    )
+    assert overall["success_diff"] == pytest.approx(0.2)
+    lo, hi = overall["success_diff.ci95"]
+    assert lo == pytest.approx(0.2 - 2.262 * 0.2) and hi == pytest.approx(0.2 + 2.262 * 0.2)
+    # completion time over the 5 episodes both finished (0-4): A and B took the same time
+    assert overall["completion_time_s.diff"] == 0.0 and overall["completion_time_s.diff.n"] == 5
+    assert [r["group"] for r in paired_rows(a, b)] == ["all", "speed_ratio=1", "speed_ratio=2"]
+
+
+def test_compare_prints_the_paired_interval(tmp_path, capsys):
+    a = _run(tmp_path, "a", _records("drone_0=A", A_WINS))
+    b = _run(tmp_path, "b", _records("drone_0=B", B_WINS))
+    assert main(["compare", str(a), str(b)]) == 0
+    out = capsys.readouterr().out
+    assert "| failure | all | 10 | 8/10 | 6/10 | +20.0 [-25.2, +65.2] | 3 | 1 |" in out
+    # ratio 2 (episodes 5-9): A 3/5, B 1/5; differences 1, 1, 1, -1, 0: mean 0.4, se 0.4,
+    # t(0.975, 4) = 2.776: [-0.710, +1.510], held to the possible [-1, +1]
+    assert "| failure | speed_ratio=2 | 5 | 3/5 | 1/5 | +40.0 [-71.0, +100.0] | 3 | 1 |" in out
+    assert "drone_0=A" in out and "drone_0=B" in out
+
+
+def test_compare_pairs_only_shared_episodes_and_reads_without_repairing(tmp_path, capsys):
+    """Episodes one run lacks are left out; a torn last line (a run still writing) is skipped
+    and the file is not touched."""
+    a = _run(tmp_path, "a", _records("drone_0=A", A_WINS), tail='{"key": "torn')
+    b = _run(tmp_path, "b", _records("drone_0=B", B_WINS)[:4])
+    before = (a / "episodes.jsonl").read_text()
+    assert main(["compare", str(a), str(b)]) == 0
+    out = capsys.readouterr().out
+    assert "| failure | all | 4 | 4/4 | 4/4 | +0.0 [+0.0, +0.0] | 0 | 0 |" in out
+    assert (a / "episodes.jsonl").read_text() == before
+
+
+def test_compare_refuses_runs_without_shared_episodes_or_records(tmp_path, capsys):
+    a = _run(tmp_path, "a", _records("drone_0=A", A_WINS))
+    other = _run(tmp_path, "b", _records("drone_0=B", B_WINS, suite="smoke"))
+    with pytest.raises(SystemExit):
+        main(["compare", str(a), str(other)])
+    assert "share no episodes" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["compare", str(a), str(tmp_path / "missing")])
+    assert "missing: no episodes.jsonl" in capsys.readouterr().err
+    mixed = _run(tmp_path, "m", _records("drone_0=A", A_WINS) + _records("x=B", B_WINS)[:1])
+    with pytest.raises(SystemExit):
+        main(["compare", str(a), str(mixed)])
+    assert "2 policy assignments" in capsys.readouterr().err

@@ -1,0 +1,116 @@
+"""``python -m train.collect``: expert rollouts as Minari datasets that replay in the env."""
+
+from __future__ import annotations
+
+import minari
+import numpy as np
+import pytest
+
+from agents.imitation.data import load_demonstrations
+from train.collect import main, make_view
+
+TIME_LIMIT = 2.0
+
+
+@pytest.fixture(scope="module", params=["rover_0", "drone_0"])
+def collected(request, tmp_path_factory):
+    """Two short smoke episodes of one learner: (datasets root, dataset id, learner)."""
+    learner = request.param
+    root = tmp_path_factory.mktemp("datasets")
+    dataset_id = f"test/{learner.replace('_', '')}-smoke-v0"
+    argv = ["--learner", learner, "--suite", "smoke", "--episodes", "2", "--seed", "5"]
+    argv += ["--dataset-id", dataset_id, "--out", str(root), "--time-limit", str(TIME_LIMIT)]
+    assert main(argv + ["--history", "3"]) == 0
+    return root, dataset_id, learner
+
+
+def _load(root, dataset_id, monkeypatch):
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(root))
+    return minari.load_dataset(dataset_id)
+
+
+def test_dataset_loads_with_minari(collected, monkeypatch):
+    root, dataset_id, learner = collected
+    dataset = _load(root, dataset_id, monkeypatch)
+    assert dataset.total_episodes == 2
+    view, _ = make_view(learner, "smoke", TIME_LIMIT)
+    assert dataset.observation_space.shape == view.observation_space.shape
+    assert dataset.action_space.shape == view.action_space.shape
+    view.close()
+    info = dataset.storage.metadata["hetswarm"]
+    assert (info["learner"], info["suite"], info["history"]) == (learner, "smoke", 3)
+    for ep in dataset.iterate_episodes():
+        assert len(ep.observations) == len(ep.actions) + 1 == len(ep.infos["t"])
+        assert np.all(np.abs(ep.actions) <= 1.0)
+    seeds = [m["seed"] for m in dataset.storage.get_episode_metadata([0, 1])]
+    assert seeds == [5, 6]
+
+
+def test_recorded_actions_replay_to_the_recorded_observations(collected, monkeypatch):
+    """Reset a fresh view with each episode's seed, step its actions: same observations and
+    rewards, and the episode ends where the recording ends."""
+    root, dataset_id, learner = collected
+    dataset = _load(root, dataset_id, monkeypatch)
+    metas = list(dataset.storage.get_episode_metadata([1, 0]))
+    view, _ = make_view(learner, "smoke", TIME_LIMIT)
+    for meta in metas:  # episode 1 first: independent of what the env ran before
+        ep = dataset[int(meta["id"])]
+        obs, _ = view.reset(seed=meta["seed"])
+        replayed, rewards, done = [obs], [], False
+        for action in ep.actions:
+            assert not done
+            obs, reward, terminated, truncated, _ = view.step(action)
+            replayed.append(obs)
+            rewards.append(reward)
+            done = terminated or truncated
+        assert done
+        np.testing.assert_array_equal(np.stack(replayed), ep.observations)
+        np.testing.assert_allclose(rewards, ep.rewards, rtol=1e-6)
+    view.close()
+
+
+def test_loader_stacks_frames_a_stride_apart(collected):
+    root, dataset_id, _ = collected
+    demos, info = load_demonstrations(dataset_id, root, history=3, stride=2)
+    assert info["episodes"] == 2
+    dataset = minari.MinariDataset(root / dataset_id / "data")
+    first = dataset[0]
+    n = first.observations.shape[1]
+    assert len(demos) == dataset.total_steps
+    assert demos.observations.shape[1] == 3 * n
+    t = 5  # frames 1, 3, 5 of episode 0, oldest first
+    want = np.concatenate([first.observations[i] for i in (1, 3, 5)])
+    np.testing.assert_array_equal(demos.observations[t], want)
+    np.testing.assert_array_equal(demos.observations[0], np.tile(first.observations[0], 3))
+    np.testing.assert_array_equal(demos.actions[: len(first.actions)], first.actions)
+
+
+def test_an_existing_dataset_is_not_overwritten(collected, capsys):
+    root, dataset_id, learner = collected
+    before = sorted(p.stat().st_mtime_ns for p in (root / dataset_id).rglob("*") if p.is_file())
+    argv = ["--learner", learner, "--suite", "smoke", "--episodes", "1"]
+    assert main(argv + ["--dataset-id", dataset_id, "--out", str(root)]) == 2
+    assert "already exists" in capsys.readouterr().err
+    after = sorted(p.stat().st_mtime_ns for p in (root / dataset_id).rglob("*") if p.is_file())
+    assert before == after
+
+
+@pytest.mark.parametrize(
+    "extra,message",
+    [
+        (["--dataset-id", "no-namespace-v0"], "namespace/name-v<N>"),
+        (["--dataset-id", "ns/name"], "namespace/name-v<N>"),
+        (["--dataset-id", "ns/x-v0", "--history", "0"], "--history"),
+        (["--dataset-id", "ns/x-v0", "--episodes", "0"], "--episodes"),
+    ],
+)
+def test_bad_arguments_are_refused_before_collecting(tmp_path, capsys, extra, message):
+    argv = ["--learner", "rover_0", "--suite", "smoke", "--out", str(tmp_path / "d")] + extra
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()
+
+
+def test_a_missing_dataset_is_a_clear_error(tmp_path):
+    with pytest.raises(ValueError, match="no Minari dataset 'ns/none-v0'"):
+        load_demonstrations("ns/none-v0", tmp_path, history=1)

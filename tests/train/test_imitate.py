@@ -1,0 +1,215 @@
+"""``python -m train.imitate`` (BC + DAgger into a model folder) and ``init_from`` (an RL run
+that starts from the clone): tiny budgets on smoke layouts."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+import hetswarm_marl
+from agents.expert import make_expert_team
+from agents.imitation.bc import predict_actions
+from agents.imitation.history import FrameHistory
+from agents.sb3 import load_policy, read_stats, read_weights
+from hetswarm_marl.scenarios.suites import get_suite
+from train.cli import main as train_main
+from train.collect import main as collect_main
+from train.config import TrainConfig, load_yaml, merge
+from train.envs import make_vec_env
+from train.imitate import main as imitate_main
+from train.rundir import RunPlan
+from train.runner import build_model
+
+DATASET = "test/rover-smoke-v0"
+
+
+@pytest.fixture(scope="module")
+def datasets(tmp_path_factory):
+    root = tmp_path_factory.mktemp("datasets")
+    argv = ["--learner", "rover_0", "--suite", "smoke", "--episodes", "2"]
+    argv += ["--dataset-id", DATASET, "--out", str(root), "--time-limit", "2", "--history", "2"]
+    assert collect_main(argv) == 0
+    return root
+
+
+def imitate(datasets, out, *extra: str) -> int:
+    argv = ["--dataset", DATASET, "--data-root", str(datasets), "--out", str(out)]
+    argv += ["--epochs", "5", "--dagger-epochs", "2", "--episodes-per-round", "1"]
+    return imitate_main(argv + list(extra))
+
+
+@pytest.fixture(scope="module")
+def clone(datasets, tmp_path_factory):
+    """BC + one DAgger round, 2-frame history, action repeat 2."""
+    out = tmp_path_factory.mktemp("clone") / "bc-rover"
+    assert imitate(datasets, out, "--rounds", "1", "--action-repeat", "2") == 0
+    return out
+
+
+def _short_episode_env():
+    env = hetswarm_marl.parallel_env(scenario="failure")
+    spec = dataclasses.replace(get_suite("smoke", 1, seed=3)[0], time_limit_s=1.0)
+    return env, spec
+
+
+def test_imitate_writes_loadable_stage_folders(clone):
+    summary = json.loads((clone / "imitation.json").read_text())
+    bc, round1 = summary["stages"]
+    assert bc["stage"] == "bc" and round1["stage"] == "dagger-1"
+    assert bc["mse_after"] < bc["mse_untrained"]
+    assert round1["relabelled"] > 0
+    assert round1["aggregated"] == bc["samples"] + round1["relabelled"]
+    cfg = yaml.safe_load((clone / "config.yaml").read_text())
+    assert (cfg["mode"], cfg["learner"], cfg["env"]["history"]) == ("replace", "rover_0", 2)
+    final = read_weights("ppo", clone / "model.zip")
+    last = read_weights("ppo", clone / "dagger-1" / "model.zip")
+    first = read_weights("ppo", clone / "bc" / "model.zip")
+    assert all(torch.equal(final[k], last[k]) for k in final)
+    assert not all(torch.equal(final[k], first[k]) for k in final)
+    env, _ = _short_episode_env()
+    for folder in (clone, clone / "bc", clone / "dagger-1"):
+        policy = load_policy(folder, env, "rover_0")
+        assert policy.history.k == 2 and policy.repeat == 2
+
+
+def test_loaded_clone_acts_in_the_env_on_its_frame_stack(clone):
+    """The loaded policy decides every 2 steps on its last 2 decision observations: the
+    same actions as the network on frames stacked by hand."""
+    env, spec = _short_episode_env()
+    policy = load_policy(clone, env, "rover_0")
+    team = make_expert_team(env)
+    stats = read_stats(clone / "vecnormalize.npz")
+    history, held = FrameHistory(2), None
+    obs, _ = env.reset(seed=0, options={"scenario": spec})
+    policy.reset()
+    steps = 0
+    while env.agents:
+        action = policy.predict(obs["rover_0"])[0]
+        if steps % 2 == 0:
+            stacked = stats.normalize_obs(history.push(obs["rover_0"]))
+            held = predict_actions(policy.model, stacked[None])[0]
+        np.testing.assert_allclose(action, held, atol=1e-6)
+        assert env.action_space("rover_0").contains(action)
+        actions = {a: team[a].predict(obs[a])[0] for a in env.agents if a != "rover_0"}
+        obs, *_ = env.step(actions | {"rover_0": action})
+        steps += 1
+    assert steps > 4
+
+
+def test_imitate_refuses_an_existing_folder_and_a_wrong_learner(datasets, clone, capsys):
+    assert imitate(datasets, clone, "--rounds", "0") == 2
+    assert "already exists" in capsys.readouterr().err
+    other = clone.parent / "other"
+    assert imitate(datasets, other, "--learner", "drone_0") == 2
+    assert "records rover_0" in capsys.readouterr().err
+    assert imitate(datasets, other, "--dataset", "test/none-v0") == 2
+    assert "no Minari dataset" in capsys.readouterr().err
+    assert not other.exists()
+
+
+# --- RL fine-tuning from the clone ----------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def flat_clone(datasets, tmp_path_factory):
+    """A BC-only clone without a frame stack (history 1), action repeat 2 as smoke.yaml."""
+    out = tmp_path_factory.mktemp("flat") / "bc-flat"
+    assert imitate(datasets, out, "--rounds", "0", "--history", "1", "--action-repeat", "2") == 0
+    return out
+
+
+def finetune_config(out, init_from, **over) -> TrainConfig:
+    raw = merge(load_yaml("train/configs/smoke.yaml"), {"out": str(out), "mode": "replace"})
+    raw = merge(raw, {"learner": "rover_0", "init_from": str(init_from), **over})
+    return TrainConfig.from_dict(raw)
+
+
+def test_finetune_starts_at_the_clones_behaviour(flat_clone, tmp_path):
+    """The fresh run's policy and normalisation are the clone's: its first predictions are
+    the clone's; then VecNormalize updates its statistics as usual, so they stay close."""
+    cfg = finetune_config(tmp_path / "ft", flat_clone)
+    venv = make_vec_env(cfg)
+    model = build_model(RunPlan(tmp_path / "ft", cfg, None), venv)
+    fresh_cfg = dataclasses.replace(cfg, init_from=None)
+    fresh = build_model(RunPlan(tmp_path / "fresh", fresh_cfg, None), make_vec_env(fresh_cfg))
+    env, spec = _short_episode_env()
+    clone = load_policy(flat_clone, env, "rover_0")
+    obs, _ = env.reset(seed=0, options={"scenario": spec})
+    raw = obs["rover_0"]
+    first = model.predict(venv.normalize_obs(raw[None]), deterministic=True)[0][0]
+    np.testing.assert_allclose(np.clip(first, -1, 1), clone.decide(raw), atol=1e-6)
+    untrained = fresh.predict(venv.normalize_obs(raw[None]), deterministic=True)[0][0]
+    assert not np.allclose(untrained, clone.decide(raw), atol=1e-3)
+    obs = venv.reset()
+    for _ in range(5):
+        mine = np.clip(model.predict(obs, deterministic=True)[0][0], -1, 1)
+        np.testing.assert_allclose(mine, clone.decide(venv.get_original_obs()[0]), atol=0.01)
+        obs, *_ = venv.step(mine[None])
+    venv.close()
+
+
+def test_a_config_with_init_from_trains_and_records_it(flat_clone, tmp_path):
+    path = tmp_path / "ft.yaml"
+    raw = merge(load_yaml("train/configs/smoke.yaml"), {"mode": "replace", "learner": "rover_0"})
+    path.write_text(yaml.safe_dump(raw | {"init_from": str(flat_clone)}))
+    out = tmp_path / "ft"
+    assert train_main(["--config", str(path), "--out", str(out)]) == 0
+    assert yaml.safe_load((out / "config.yaml").read_text())["init_from"] == str(flat_clone)
+
+
+@pytest.mark.parametrize(
+    "folder,over,message",
+    [
+        ("clone", {}, "env.history: 2"),  # the run has no frame stack
+        ("flat_clone", {"algo": "sac", "hyper": {"learning_starts": 8}}, "algo: 'ppo'"),
+        ("flat_clone", {"env": {"action_repeat": 3}}, "env.action_repeat: 2"),
+        ("flat_clone", {"learner": "drone_0"}, "learner: 'rover_0'"),
+        ("flat_clone", {"hyper": {"policy_kwargs": {"net_arch": [32]}}}, "net_arch"),
+    ],
+)
+def test_init_from_a_folder_that_does_not_fit_is_refused(request, tmp_path, folder, over, message):
+    cfg = finetune_config(tmp_path / "ft", request.getfixturevalue(folder), **over)
+    venv = make_vec_env(cfg)
+    with pytest.raises(ValueError, match=message):
+        build_model(RunPlan(tmp_path / "ft", cfg, None), venv)
+    venv.close()
+
+
+def test_init_from_a_missing_folder_is_a_config_error(tmp_path):
+    with pytest.raises(ValueError, match="init_from: no model folder"):
+        finetune_config(tmp_path / "ft", tmp_path / "none")
+
+
+@pytest.mark.parametrize("history,message", [(0, "env.history must be"), (3, "do not match")])
+def test_a_folder_whose_history_does_not_fit_is_refused(clone, tmp_path, history, message):
+    folder = tmp_path / "edited"
+    shutil.copytree(clone, folder)
+    cfg = yaml.safe_load((folder / "config.yaml").read_text())
+    cfg["env"]["history"] = history
+    (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
+    env, _ = _short_episode_env()
+    with pytest.raises(ValueError, match=message):
+        load_policy(folder, env, "rover_0")
+
+
+def test_a_frame_stacked_clone_fine_tunes_and_loads_with_its_history(clone, tmp_path):
+    """A clone with a 2-frame history fine-tunes in a run with ``env.history: 2``: the training
+    env stacks the same frames, the run starts at the clone's behaviour and loads with it."""
+    over = {"env": {"action_repeat": 2, "history": 2, "time_limit_s": 1.0}}
+    cfg = finetune_config(tmp_path / "ft", clone, **over)
+    venv = make_vec_env(cfg)
+    env, _ = _short_episode_env()
+    assert venv.observation_space.shape == (2 * env.observation_space("rover_0").shape[0],)
+    model = build_model(RunPlan(tmp_path / "ft", cfg, None), venv)
+    cloned = load_policy(clone, env, "rover_0")
+    venv.reset()  # (VecNormalize updates its statistics here: compare on the clone's)
+    frames = venv.get_original_obs()[0]
+    mine = model.predict(cloned.normalize(frames)[None], deterministic=True)[0][0]
+    np.testing.assert_allclose(np.clip(mine, -1, 1), cloned.decide(frames), atol=1e-6)
+    venv.close()

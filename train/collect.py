@@ -1,0 +1,238 @@
+"""``python -m train.collect``: expert demonstrations of one agent as a Minari dataset.
+
+Example::
+
+    python -m train.collect --learner rover_0 --suite paper-dynamic --episodes 50 \\
+        --dataset-id hetswarm/rover-dynamic-v0 --out runs/datasets
+
+Every agent is driven by the expert; the dataset records the learner's single-agent view
+(``SingleAgentEnv``: training layouts of ``--suite``, drawn as ``python -m train`` draws them,
+team reward): per episode the learner's raw observations at every env step (48 Hz), its
+expert's actions, rewards, numeric infos and the reset seed (format:
+``agents.imitation.data``). Frames are stored unstacked: ``--history`` is recorded as the
+suggested frame stack, applied by the loader (``load_demonstrations``) with the learner's
+action repeat as the stride. Episode ``i`` is reset with seed ``--seed + i``; resetting the
+same view (``make_view``) with that seed and stepping the recorded actions replays it.
+
+Datasets land under ``--out`` (Minari's ``MINARI_DATASETS_PATH``; default ``runs/datasets``),
+never in ``~/.minari``. An existing dataset id is refused (nothing is overwritten).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.imitation.data import (
+    DATA_FORMAT,
+    INFO_KEY,
+    check_dataset_id,
+    dataset_dir,
+    datasets_root,
+)
+from agents.imitation.history import check_history
+from agents.sb3 import expert_digest
+from hetswarm_marl.wrappers import SingleAgentEnv
+from train.config import LEARNERS, SUITES, EnvSection, TrainConfig
+from train.envs import SuiteSampler, make_parallel_env, make_team
+
+log = logging.getLogger("train.collect")
+
+DEFAULT_ROOT = "runs/datasets"
+CHUNK_EPISODES = 10
+"""Episodes held in memory before they are written."""
+MAX_EPISODE_STEPS = 100_000
+STEP_INFO_SKIP = ("is_success", "team_rewards")
+"""View infos not stored per step (present at the end only, or a nested mapping)."""
+
+
+def make_view(
+    learner: str, suite: str, time_limit_s: float | None = None
+) -> tuple[SingleAgentEnv, Any]:
+    """The learner's raw single-agent view (partners: the expert; training layouts of
+    ``suite``; team reward; no action repeat) and the learner's own expert."""
+    cfg = TrainConfig(
+        mode="replace", learner=learner, suite=suite, env=EnvSection(time_limit_s=time_limit_s)
+    )
+    env = make_parallel_env(cfg)
+    team = make_team(cfg, env)
+    partners = {a: p for a, p in team.items() if a != learner}
+    sampler = SuiteSampler(suite, time_limit_s)
+    view = SingleAgentEnv(env, learner, partners, cfg.env.reward, sampler)
+    return view, team[learner]
+
+
+def _step_info(info: dict, keys: tuple[str, ...]) -> dict[str, Any]:
+    return {k: np.asarray(info[k]) for k in keys}
+
+
+def expert_episode(view: SingleAgentEnv, expert: Any, seed: int) -> tuple[Any, dict[str, Any]]:
+    """One expert episode as a Minari ``EpisodeBuffer``, and its outcome."""
+    from minari.data_collector import EpisodeBuffer
+
+    obs, info = view.reset(seed=seed)
+    expert.reset()
+    keys = tuple(k for k in info if k not in STEP_INFO_SKIP)
+    observations, actions, rewards, terms, truncs = [obs], [], [], [], []
+    infos = [_step_info(info, keys)]
+    for _ in range(MAX_EPISODE_STEPS):
+        action = np.asarray(expert.predict(obs)[0], dtype=np.float32)
+        obs, reward, terminated, truncated, info = view.step(action)
+        observations.append(obs)
+        actions.append(action)
+        rewards.append(float(reward))
+        terms.append(bool(terminated))
+        truncs.append(bool(truncated))
+        infos.append(_step_info(info, keys))
+        if terminated or truncated:
+            break
+    else:
+        raise RuntimeError(f"episode with seed {seed} ran past {MAX_EPISODE_STEPS} steps")
+    buffer = EpisodeBuffer(
+        seed=seed,
+        observations=np.stack(observations).astype(np.float32),
+        actions=np.stack(actions),
+        rewards=rewards,
+        terminations=terms,
+        truncations=truncs,
+        infos={k: np.stack([i[k] for i in infos]) for k in keys},
+    )
+    outcome = {
+        "success": bool(info.get("is_success", False)),
+        "termination_reason": int(info["termination_reason"]),
+        "steps": len(actions),
+    }
+    return buffer, outcome
+
+
+def dataset_record(args: argparse.Namespace, view: SingleAgentEnv) -> dict[str, Any]:
+    """The ``hetswarm`` metadata of the dataset (see ``agents.imitation.data``)."""
+    env = view.env
+    layout = env.obs_layout(args.learner)
+    return {
+        "format": DATA_FORMAT,
+        "learner": args.learner,
+        "suite": args.suite,
+        "seed": args.seed,
+        "episodes": args.episodes,
+        "history": args.history,
+        "time_limit_s": args.time_limit,
+        "reward": view.reward_mode,
+        "ctrl_hz": int(env.config.sim.ctrl_hz),
+        "steps_per_record": 1,
+        "expert": "agents.expert default profile",
+        "expert_digest": expert_digest(),
+        "obs_fields": {n: [s.start, s.stop] for n, s in layout.slices.items()},
+    }
+
+
+def _write(dataset: Any, buffers: list, args: argparse.Namespace, view: SingleAgentEnv) -> Any:
+    """Create the dataset from the first chunk, or append a chunk."""
+    import minari
+
+    if dataset is not None:
+        dataset.update_dataset_from_buffer(buffers)
+        return dataset
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=r".*(env_spec|eval_env).*", category=UserWarning)
+        dataset = minari.create_dataset_from_buffers(
+            dataset_id=args.dataset_id,
+            buffer=buffers,
+            observation_space=view.observation_space,
+            action_space=view.action_space,
+            algorithm_name=f"hetswarm expert ({expert_digest()})",
+            author="HetSwarm-MARL",
+            author_email="n/a",
+            code_permalink="train/collect.py",
+            description=f"Expert rollouts of {args.learner} on {args.suite} layouts "
+            "(raw 48 Hz frames; see agents/imitation/data.py)",
+        )
+    dataset.storage.update_metadata({INFO_KEY: dataset_record(args, view)})
+    return dataset
+
+
+def collect(args: argparse.Namespace) -> tuple[Any, list[dict[str, Any]]]:
+    """Roll out and write ``args.episodes`` expert episodes; the dataset and the outcomes."""
+    view, expert = make_view(args.learner, args.suite, args.time_limit)
+    dataset, buffers, outcomes = None, [], []
+    try:
+        with datasets_root(args.out):
+            for i in range(args.episodes):
+                buffer, outcome = expert_episode(view, expert, args.seed + i)
+                buffers.append(buffer)
+                outcomes.append(outcome)
+                log.info("episode %d/%d: %s", i + 1, args.episodes, outcome)
+                if len(buffers) == CHUNK_EPISODES or i == args.episodes - 1:
+                    dataset = _write(dataset, buffers, args, view)
+                    buffers = []
+            dataset.storage.update_episode_metadata(outcomes, range(len(outcomes)))
+    finally:
+        view.close()
+    return dataset, outcomes
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m train.collect",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--learner", choices=LEARNERS, required=True)
+    p.add_argument("--suite", choices=SUITES, default="paper-dynamic")
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    p.add_argument("--dataset-id", required=True, help="Minari id, namespace/name-v<N>")
+    p.add_argument("--out", default=DEFAULT_ROOT, help="datasets folder (MINARI_DATASETS_PATH)")
+    p.add_argument("--history", type=int, default=4, help="suggested frame stack (recorded)")
+    p.add_argument("--time-limit", type=float, help="episode time limit override (s)")
+    return p
+
+
+def check_args(args: argparse.Namespace) -> None:
+    """Clear errors for bad values, before any episode is run."""
+    check_dataset_id(args.dataset_id)
+    check_history(args.history, "--history")
+    if args.episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    if args.time_limit is not None and not (0 < args.time_limit < float("inf")):
+        raise ValueError(
+            f"--time-limit must be a positive number of seconds, got {args.time_limit}"
+        )
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} is a file, not a datasets folder")
+    if dataset_dir(out, args.dataset_id).exists():
+        raise ValueError(
+            f"dataset {args.dataset_id!r} already exists under {out}; choose another id or "
+            "version (nothing was overwritten)"
+        )
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    try:
+        check_args(args)
+        dataset, outcomes = collect(args)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    wins = sum(o["success"] for o in outcomes)
+    print(
+        f"dataset {args.dataset_id} in {Path(args.out) / args.dataset_id}: "
+        f"{dataset.total_episodes} episodes, {dataset.total_steps} steps, "
+        f"expert success {wins}/{len(outcomes)}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

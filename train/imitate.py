@@ -1,0 +1,264 @@
+"""``python -m train.imitate``: behaviour cloning, then DAgger rounds, into a model folder.
+
+Example::
+
+    python -m train.collect --learner rover_0 --suite paper-dynamic --episodes 50 \\
+        --dataset-id hetswarm/rover-dynamic-v0
+    python -m train.imitate --dataset hetswarm/rover-dynamic-v0 --rounds 3 --out runs/bc-rover
+    python -m eval --suite paper-dynamic --policy rover_0=runs/bc-rover
+    python -m train --mode replace --learner rover_0 --init-from runs/bc-rover ...  # fine-tune
+
+The learner's policy is an SB3 ``MlpPolicy`` (PPO's by default) on a frame stack of
+``--history`` decision observations taken ``--action-repeat`` env steps apart
+(``agents.imitation.history``). It is cloned on every step of the demonstrations
+(``agents.imitation.bc``), then each DAgger round rolls it out on fresh training layouts of the
+dataset's suite with the expert relabelling every decision (``agents.imitation.dagger``) and
+retrains on the aggregate.
+
+``--out`` is a model folder (``config.yaml``, ``model.zip``, ``vecnormalize.npz``) that
+``agents.sb3.load_policy`` and ``python -m eval --policy`` load, holding the final policy; the
+stages are model folders too (``bc/``, ``dagger-1/``, ...), and ``imitation.json`` records
+the data sizes, losses, action errors and rollout outcomes of each stage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from agents.imitation.bc import (
+    LOSSES,
+    BCConfig,
+    action_mse,
+    behaviour_clone,
+    make_model,
+    observation_stats,
+    write_stats,
+)
+from agents.imitation.dagger import DAggerConfig, dagger
+from agents.imitation.data import (
+    Demonstrations,
+    dataset_info,
+    load_demonstrations,
+    open_dataset,
+)
+from agents.imitation.history import check_history, stacked_space
+from agents.sb3 import CONFIG_NAME, MODEL_NAME, STATS_NAME
+from train.collect import DEFAULT_ROOT, make_view
+from train.config import LEARNERS, EnvSection, TrainConfig
+
+log = logging.getLogger("train.imitate")
+
+ALGOS = ("ppo", "sac")
+SUMMARY_NAME = "imitation.json"
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """Everything ``imitate`` needs, resolved from the flags and the dataset."""
+
+    dataset: str
+    data_root: Path
+    out: Path
+    algo: str
+    learner: str
+    suite: str
+    time_limit_s: float | None
+    history: int
+    action_repeat: int
+    net_arch: list[int]
+    seed: int
+    bc: BCConfig
+    retrain: BCConfig
+    """BC settings of each DAgger retraining (its own epochs)."""
+    dagger: DAggerConfig
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m train.imitate",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--dataset", required=True, help="Minari id written by python -m train.collect")
+    p.add_argument("--data-root", default=DEFAULT_ROOT, help="datasets folder of train.collect")
+    p.add_argument("--out", required=True, help="model folder to write (must not exist)")
+    p.add_argument("--learner", choices=LEARNERS, help="default: the dataset's")
+    p.add_argument("--algo", choices=ALGOS, default="ppo")
+    p.add_argument("--history", type=int, help="frames stacked (default: the dataset's)")
+    p.add_argument("--action-repeat", type=int, default=EnvSection.action_repeat)
+    p.add_argument("--net-arch", default="64,64", help="hidden widths, e.g. 256,256")
+    p.add_argument("--epochs", type=int, default=20, help="BC epochs on the demonstrations")
+    p.add_argument("--batch-size", type=int, default=256)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--loss", choices=LOSSES, default="mse")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rounds", type=int, default=3, help="DAgger rounds (0: BC only)")
+    p.add_argument("--episodes-per-round", type=int, default=5)
+    p.add_argument("--beta", type=float, default=0.5, help="expert share, first DAgger round")
+    p.add_argument("--beta-decay", type=float, default=0.5)
+    p.add_argument("--dagger-epochs", type=int, default=10, help="epochs of each retraining")
+    p.add_argument("--dagger-seed", type=int, default=100_000, help="seed of the first rollout")
+    p.add_argument("--suite", help="DAgger layouts (default: the dataset's suite)")
+    p.add_argument("--time-limit", type=float, help="DAgger episode limit (default: dataset's)")
+    return p
+
+
+def _net_arch(text: str) -> list[int]:
+    try:
+        widths = [int(w) for w in text.split(",")]
+    except ValueError:
+        widths = []
+    if not widths or any(w < 1 for w in widths):
+        raise ValueError(f"--net-arch must be comma-separated positive widths, got {text!r:.40}")
+    return widths
+
+
+def resolve_plan(args: argparse.Namespace) -> Plan:
+    """Flags and the dataset's record, checked; ValueError naming the flag otherwise."""
+    out = Path(args.out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(f"--out {out} already exists; choose a new folder (nothing overwritten)")
+    info = dataset_info(open_dataset(args.dataset, args.data_root))
+    learner = args.learner or info["learner"]
+    if learner != info["learner"]:
+        raise ValueError(
+            f"--learner {learner} but dataset {args.dataset!r} records {info['learner']}"
+        )
+    history = check_history(info["history"] if args.history is None else args.history, "--history")
+    repeat = check_history(args.action_repeat, "--action-repeat")
+    bc = BCConfig(args.epochs, args.batch_size, args.lr, args.loss, seed=args.seed)
+    return Plan(
+        dataset=args.dataset,
+        data_root=Path(args.data_root),
+        out=out,
+        algo=args.algo,
+        learner=learner,
+        suite=args.suite or info["suite"],
+        time_limit_s=info.get("time_limit_s") if args.time_limit is None else args.time_limit,
+        history=history,
+        action_repeat=repeat,
+        net_arch=_net_arch(args.net_arch),
+        seed=args.seed,
+        bc=bc,
+        retrain=dataclasses.replace(bc, epochs=args.dagger_epochs),
+        dagger=DAggerConfig(
+            args.rounds, args.episodes_per_round, args.beta, args.beta_decay, args.dagger_seed
+        ),
+    )
+
+
+def model_config(plan: Plan, folder: Path) -> dict[str, Any]:
+    """The folder's ``config.yaml``: a resolved ``replace`` training config (what
+    ``load_policy`` and ``--init-from`` read) with the frame stack as ``env.history``."""
+    from train.runner import record
+
+    cfg = TrainConfig(
+        algo=plan.algo,
+        mode="replace",
+        learner=plan.learner,
+        suite=plan.suite,
+        seed=plan.seed,
+        out=str(folder),
+        hyper={"policy_kwargs": {"net_arch": list(plan.net_arch)}},
+        env=EnvSection(action_repeat=plan.action_repeat),
+    )
+    data = cfg.to_dict() | record()
+    data["env"]["history"] = plan.history
+    return data
+
+
+def save_stage(model: Any, stats: Any, count: float, plan: Plan, folder: Path) -> None:
+    """One model folder: ``model.zip`` (SB3 zip), ``vecnormalize.npz``, ``config.yaml``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    model.save(folder / MODEL_NAME)
+    write_stats(stats, count, folder / STATS_NAME)
+    config = model_config(plan, folder)
+    (folder / CONFIG_NAME).write_text(yaml.safe_dump(config, sort_keys=False))
+
+
+def clone(plan: Plan, demos: Demonstrations, obs_space: Any, act_space: Any) -> tuple:
+    """(model, statistics, count, record) of behaviour cloning on ``demos``."""
+    hyper = TrainConfig(algo=plan.algo).hyperparameters()
+    hyper["policy_kwargs"] = {**hyper.get("policy_kwargs", {}), "net_arch": list(plan.net_arch)}
+    model = make_model(plan.algo, obs_space, act_space, hyper, plan.seed)
+    stats, count = observation_stats(demos.observations)
+    normalised = stats.normalize_obs(demos.observations)
+    before = action_mse(model.policy, normalised, demos.actions)
+    losses = behaviour_clone(model.policy, normalised, demos.actions, plan.bc)
+    record = {
+        "stage": "bc",
+        "samples": len(demos),
+        "mse_untrained": before,
+        "mse_after": action_mse(model.policy, normalised, demos.actions),
+        "losses": losses,
+    }
+    log.info("bc on %d pairs: action mse %.4f -> %.4f", len(demos), before, record["mse_after"])
+    return model, stats, count, record
+
+
+def imitate(plan: Plan) -> list[dict[str, Any]]:
+    """BC then DAgger as planned; writes ``plan.out`` and returns the stage records."""
+    demos, _ = load_demonstrations(plan.dataset, plan.data_root, plan.history, plan.action_repeat)
+    view, expert = make_view(plan.learner, plan.suite, plan.time_limit_s)
+    try:
+        obs_space = stacked_space(view.observation_space, plan.history)
+        model, stats, count, record = clone(plan, demos, obs_space, view.action_space)
+        save_stage(model, stats, count, plan, plan.out / "bc")
+        records = [record]
+
+        def saved(r: int, rec: dict[str, Any]) -> None:
+            save_stage(model, stats, count, plan, plan.out / f"dagger-{r}")
+            records.append({"stage": f"dagger-{r}", **rec})
+
+        dagger(
+            model.policy,
+            stats,
+            demos,
+            view,
+            expert,
+            plan.dagger,
+            plan.retrain,
+            plan.history,
+            plan.action_repeat,
+            on_round=saved,
+        )
+    finally:
+        view.close()
+    save_stage(model, stats, count, plan, plan.out)
+    summary = {"dataset": plan.dataset, "plan": _jsonable(plan), "stages": records}
+    (plan.out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2))
+    return records
+
+
+def _jsonable(plan: Plan) -> dict[str, Any]:
+    out = dataclasses.asdict(plan)
+    return {k: str(v) if isinstance(v, Path) else v for k, v in out.items()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    import torch
+
+    torch.set_num_threads(1)
+    try:
+        plan = resolve_plan(args)
+        records = imitate(plan)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    last = records[-1]
+    print(f"model folder: {plan.out} ({len(records)} stages; last: {last['stage']})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
