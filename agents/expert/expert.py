@@ -273,7 +273,8 @@ class ExpertRoverPolicy(_BasePolicy):
         self._check.reset()
         self._offset: tuple[float, float] | None = None
         self._disconnected = False
-        self._coast = (0.0, 0.0, 0.0, 0.0)
+        self._coast = (0.0, 0.0)
+        """Disconnected reference: (arc length, speed) along the leader's path."""
         self._s_rover = 0.0
 
     @property
@@ -401,18 +402,18 @@ class ExpertRoverPolicy(_BasePolicy):
 
     def _start_coast(self, s: float, v: float) -> None:
         """Disconnect: the reference moves on along the path from arc length ``s``."""
-        self._coast = (s, max(v, self.links_params.coast_min_speed), 0.0, 0.0)
+        self._coast = (s, max(v, self.links_params.coast_min_speed))
         self._disconnected = True
 
     def _coast_step(self, s_max: float) -> tuple[float, float]:
         """One period of the disconnected reference (at most to ``s_max``): arc length and
         speed along the path."""
-        s, v, _, _ = self._coast
+        s, v = self._coast
         s_next = s + v * self._dt
         if s_next >= s_max:
-            self._coast = (max(s, s_max), v, 0.0, 0.0)
+            self._coast = (max(s, s_max), v)
             return self._coast[0], 0.0
-        self._coast = (s_next, v, 0.0, 0.0)
+        self._coast = (s_next, v)
         return s_next, v
 
     def _record_path(self, s_d: float, s_ref: float) -> None:

@@ -234,7 +234,10 @@ def test_a_mover_that_turns_back_gets_its_side_chosen_again():
 
 def test_tracker_may_reverse_to_an_aim_behind():
     p = RoverTrackerParams()
-    assert track_point(-0.6, 0.1, 1.0, 0.0, p) == (0.0, pytest.approx(p.k_heading * 2.976, rel=1e-2))
+    assert track_point(-0.6, 0.1, 1.0, 0.0, p) == (
+        0.0,
+        pytest.approx(p.k_heading * 2.976, rel=1e-2),
+    )
     v, w = track_point(-0.6, 0.1, 1.0, 0.0, p, reverse_ok=True)
     assert v < 0.0
     v, _ = track_point(1.0, 0.0, 1.0, 0.0, p, speed=0.2)  # a given speed replaces rho / tau
