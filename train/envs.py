@@ -20,7 +20,7 @@ from agents.imitation.history import HistoryObservation
 from agents.residual import GatedRepeat, ResidualActionWrapper, ThreatGate, ThreatView
 from hetswarm_marl.scenarios.generator import family_config, generate_scenario
 from hetswarm_marl.scenarios.spec import ScenarioSpec
-from hetswarm_marl.scenarios.suites import FAILURE_RATIOS, get_suite
+from hetswarm_marl.scenarios.suites import FAILURE_RATIOS
 from hetswarm_marl.wrappers import ActionRepeat, SingleAgentEnv
 from train.config import TrainConfig
 
@@ -108,11 +108,3 @@ def make_vec_env(cfg: TrainConfig, stats_path: str | None = None) -> Any:
         clip_obs=n.clip_obs,
         gamma=cfg.hyperparameters().get("gamma", 0.99),
     )
-
-
-def validation_suite(cfg: TrainConfig) -> list[ScenarioSpec]:
-    """The held-out scenarios evaluated during training."""
-    specs = get_suite(cfg.suite, cfg.eval.episodes, seed=cfg.eval.seed)
-    if cfg.eval.time_limit_s is not None:
-        specs = [dataclasses.replace(s, time_limit_s=cfg.eval.time_limit_s) for s in specs]
-    return specs
