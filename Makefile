@@ -30,3 +30,4 @@ lint: $(BIN)/.installed
 
 bench: $(BIN)/.installed
 	$(BIN)/python tools/bench_env.py
+	$(BIN)/python tools/bench_vector.py

@@ -5,9 +5,9 @@ shipped model directory under ``models/`` (``config.yaml``, ``model.zip``, ``vec
 or one model ``.zip`` inside such a directory (a checkpoint). The recorded config says the
 algorithm, the learner agent, the mode (``replace`` or ``residual``: the expert is then composed
 internally, on raw observations), the action repeat and, for a replace model, the observation
-history (``env.history`` frames, stacked per decision as ``agents.imitation.history`` says;
-default 1). Mismatches with ``env``/``agent`` and unreadable files are ``ValueError`` at load
-time.
+history (``env.history`` frames ``env.history_stride`` decisions apart, stacked as
+``agents.imitation.history`` says; defaults 1 and 1). Mismatches with ``env``/``agent`` and
+unreadable files are ``ValueError`` at load time.
 
 Which model a directory means: ``best/`` (best on the validation seeds during training) if
 present, else the top-level ``model.zip`` (end of training), else the latest checkpoint.
@@ -80,7 +80,7 @@ RESIDUAL_DEFAULTS: dict[str, Any] = {
 """What a run config's ``residual`` section means for a key it leaves out: the defaults of
 training's ``train.config.ResidualSection`` (a test holds them equal), so a config written by
 hand or before a key existed deploys the composition it trained with."""
-ENV_DEFAULTS: dict[str, int] = {"action_repeat": 4, "history": 1}
+ENV_DEFAULTS: dict[str, int] = {"action_repeat": 4, "history": 1, "history_stride": 1}
 """The same for the ``env`` keys a deployed policy reads (``train.config.EnvSection``)."""
 
 STRUCTURAL_KWARGS = (
@@ -198,14 +198,22 @@ def read_stats(path: Path) -> ObsStats:
 class SB3Policy(HeldPolicy):
     """An SB3 model or policy network behind the ``Policy`` protocol; ``stats`` normalises
     its observations (``ObsStats``, a ``VecNormalize`` while training, or None). With
-    ``history`` > 1 it decides on its last ``history`` decision observations, stacked as
-    ``agents.imitation.history`` describes (a model trained with ``env.history``)."""
+    ``history`` > 1 it decides on ``history`` of its decision observations, ``history_stride``
+    decisions apart, stacked as ``agents.imitation.history`` describes (a model trained with
+    ``env.history`` and ``env.history_stride``)."""
 
-    def __init__(self, model: Any, stats: Any = None, repeat: int = 1, history: int = 1):
+    def __init__(
+        self,
+        model: Any,
+        stats: Any = None,
+        repeat: int = 1,
+        history: int = 1,
+        history_stride: int = 1,
+    ):
         super().__init__(repeat)
         self.model = model
         self.stats = stats
-        self.history = FrameHistory(history)
+        self.history = FrameHistory(history, history_stride)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         if self.stats is None or not getattr(self.stats, "norm_obs", False):
@@ -501,9 +509,16 @@ def learner_spaces(env: Any, agent: str, cfg: dict) -> tuple[Any, Any]:
     return obs_space, env.action_space(agent)
 
 
-def config_history(cfg: dict) -> int:
+def config_history(cfg: Mapping[str, Any]) -> int:
     """The observation history (frames) a run config records: ``env.history``, default 1."""
     return check_history(_env_section(cfg).get("history", ENV_DEFAULTS["history"]), "env.history")
+
+
+def config_history_stride(cfg: Mapping[str, Any]) -> int:
+    """Decisions between the history's frames a run config records: ``env.history_stride``,
+    default 1 (consecutive decisions: every folder written before the key existed)."""
+    stride = _env_section(cfg).get("history_stride", ENV_DEFAULTS["history_stride"])
+    return check_history(stride, "env.history_stride")
 
 
 def config_repeat(cfg: Mapping[str, Any]) -> int:
@@ -652,11 +667,14 @@ def policy_from_config(
     """The deployed policy of a network trained as the run config ``cfg`` records
     (``config.yaml``, or ``TrainConfig.to_dict()`` while training): ``load_policy`` and
     training-time validation both build their policy here. Replace: the network, deciding
-    every ``env.action_repeat`` steps on its last ``env.history`` observations; residual:
+    every ``env.action_repeat`` steps on ``env.history`` decision observations
+    ``env.history_stride`` decisions apart; residual:
     ``compose_residual`` over the expert of ``agent``. ``stats``: the observation statistics
     (``ObsStats``, a live ``VecNormalize``, or None)."""
     if cfg["mode"] == "replace":
-        return SB3Policy(model, stats, config_repeat(cfg), config_history(cfg))
+        return SB3Policy(
+            model, stats, config_repeat(cfg), config_history(cfg), config_history_stride(cfg)
+        )
     from agents.expert import make_expert_team
 
     base = make_expert_team(env)[agent]

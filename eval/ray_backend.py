@@ -49,7 +49,9 @@ def run_on_ray(tasks: list[EpisodeTask], cfg: RunConfig, n: int) -> Iterator[Epi
     started = not ray.is_initialized()
     if started:
         ray.init(
-            address=cfg.address,
+            # no address: a new local instance, never the cluster a stale
+            # /tmp/ray/ray_current_cluster names (ray.init(None) tries it and hangs if it died)
+            address=cfg.address or "local",
             runtime_env=_runtime_env(cfg.address),
             include_dashboard=False,
             log_to_driver=False,

@@ -108,8 +108,9 @@ def run(args) -> dict:
     t0 = time.perf_counter()
     if args.address:
         ray.init(address=args.address)
-    else:  # a local instance, kept small: this machine is shared
+    else:  # a new local instance (not a stale ray_current_cluster), kept small: shared machine
         ray.init(
+            address="local",
             num_cpus=args.num_cpus,
             include_dashboard=False,
             log_to_driver=False,

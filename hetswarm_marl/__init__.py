@@ -3,6 +3,7 @@
 import hetswarm_marl
 env = hetswarm_marl.parallel_env()            # ParallelEnv, default dynamic scenario family
 aec = hetswarm_marl.env()                     # AEC version
+vec = hetswarm_marl.vector_env(num_envs=16)   # 16 worlds in one process, batched
 
 Infos are numbers only; ``hetswarm_marl.termination_reason_name(info["termination_reason"])``
 and ``hetswarm_marl.collision_kind_name(info["collided_with"])`` give the names of the codes
@@ -23,6 +24,7 @@ from hetswarm_marl.envs.infos import (
     termination_reason_code,
     termination_reason_name,
 )
+from hetswarm_marl.envs.vector import HetSwarmVectorEnv, vector_env
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
@@ -31,6 +33,7 @@ __all__ = [
     "INFO_KEYS",
     "TERMINATION_REASONS",
     "EnvConfig",
+    "HetSwarmVectorEnv",
     "collision_kind_code",
     "collision_kind_name",
     "env",
@@ -38,5 +41,6 @@ __all__ = [
     "raw_env",
     "termination_reason_code",
     "termination_reason_name",
+    "vector_env",
 ]
 __version__ = "0.1.0"

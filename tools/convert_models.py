@@ -36,10 +36,13 @@ from agents.sb3 import (  # noqa: E402
     CONFIG_NAME,
     MODEL_NAME,
     PICKLE_STATS_NAME,
+    STATS_NAME,
     algo_class,
+    config_history,
     learner_spaces,
     load_pickled_stats,
     read_config,
+    read_stats,
     save_stats,
     threat_view,
 )
@@ -96,7 +99,14 @@ def sb3_reference_net(folder: Path, cfg: dict, env: Any, agent: str):
     obs_space, act_space = learner_spaces(env, agent, cfg)
     model = algo_class(cfg["algo"]).load(str(folder / MODEL_NAME), device="cpu")
     venv = DummyVecEnv([lambda: _SpacesOnly(obs_space, act_space)])
-    stats = VecNormalize.load(str(folder / PICKLE_STATS_NAME), venv)
+    if (folder / PICKLE_STATS_NAME).is_file():
+        stats = VecNormalize.load(str(folder / PICKLE_STATS_NAME), venv)
+    else:  # written pickle-free from the start (train.imitate): SB3's normaliser, our numbers
+        saved = read_stats(folder / STATS_NAME)
+        stats = VecNormalize(
+            venv, norm_reward=False, clip_obs=saved.clip_obs, epsilon=saved.epsilon
+        )
+        stats.obs_rms.mean, stats.obs_rms.var = saved.mean.copy(), saved.var.copy()
     stats.training = False
 
     def act(obs: np.ndarray) -> np.ndarray:
@@ -142,8 +152,8 @@ def expert_samples(agent: str) -> dict[str, np.ndarray]:
 def learner_obs(cfg: dict, layout: Any, raw: np.ndarray, base: np.ndarray) -> np.ndarray:
     """What the model's network sees for a raw observation and the expert's action."""
     res = cfg.get("residual") or {}
-    if cfg["mode"] == "replace":
-        return raw
+    if cfg["mode"] == "replace":  # a frame stack right after a reset: k copies
+        return np.tile(raw, config_history(cfg))
     view = threat_view(layout, res)
     if view is not None:
         return view.observe(raw, base)
@@ -192,9 +202,26 @@ def model_reference(folder: Path, samples: dict[str, np.ndarray]) -> dict[str, n
     for i, key in enumerate(("gate_open", "learner_obs", "net_action", "action")):
         out[key] = np.stack([r[i] for r in rows])
     log.info(
-        "%s: %d observations, %d with the gate open", folder.name, len(rows), out["gate_open"].sum()
+        "%s: %d observations, %d with the gate open",
+        model_key(folder),
+        len(rows),
+        out["gate_open"].sum(),
     )
     return out
+
+
+def model_key(folder: Path) -> str:
+    """A model's name in the reference: its path under ``models/``, ``/`` written ``.``."""
+    folder = folder.resolve()
+    try:
+        return ".".join(folder.relative_to(MODELS.resolve()).parts)
+    except ValueError:
+        return folder.name
+
+
+def model_folders() -> list[Path]:
+    """Every model folder under ``models/`` (a folder holding a ``config.yaml``, nested too)."""
+    return sorted(c.parent for c in MODELS.rglob(CONFIG_NAME))
 
 
 def reference(folders: list[Path]) -> dict[str, np.ndarray]:
@@ -206,7 +233,7 @@ def reference(folders: list[Path]) -> dict[str, np.ndarray]:
         if agent not in samples:
             samples[agent] = expert_samples(agent)
         ref = model_reference(folder, samples[agent])
-        out |= {f"{folder.name}__{k}": v for k, v in ref.items()}
+        out |= {f"{model_key(folder)}__{k}": v for k, v in ref.items()}
     return out
 
 
@@ -216,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--reference", type=Path, help="write the shipped models' reference .npz here")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
-    folders = args.folders or sorted(d for d in MODELS.iterdir() if (d / CONFIG_NAME).is_file())
+    folders = args.folders or model_folders()
     try:
         if args.reference is not None:
             args.reference.parent.mkdir(parents=True, exist_ok=True)

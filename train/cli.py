@@ -5,6 +5,7 @@ Example::
     python -m train --config train/configs/residual_drone.yaml --steps 300000 --out runs/rd
     python -m train --algo sac --mode replace --learner rover_0 --steps 20000 --out runs/x
     python -m train --out runs/rd --resume --steps 400000     # continue a run
+    python -m train --mode replace --learner rover_0 --num-envs 16 --out runs/v16
 
 Values come from the defaults, then ``--config``, then flags. An existing run directory is
 never overwritten: pass ``--resume`` (same settings; ``--steps`` may grow) or a new ``--out``.
@@ -23,7 +24,7 @@ from train.rundir import RunDirError
 
 log = logging.getLogger("train")
 
-FLAGS = ("algo", "mode", "learner", "suite", "steps", "seed", "out")
+FLAGS = ("algo", "mode", "learner", "suite", "steps", "seed", "out", "num_envs")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -40,6 +41,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, help="learner decisions (SB3 timesteps)")
     p.add_argument("--seed", type=int)
     p.add_argument("--out", help="run directory (e.g. runs/residual-drone)")
+    p.add_argument(
+        "--num-envs",
+        type=int,
+        help="worlds stepped together in one batched vector env (default 1: one env)",
+    )
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--max-minutes", type=float, help="wall-clock budget of this invocation")

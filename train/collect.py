@@ -9,10 +9,11 @@ Every agent is driven by the expert; the dataset records the learner's single-ag
 (``SingleAgentEnv``: training layouts of ``--suite``, drawn as ``python -m train`` draws them,
 team reward): per episode the learner's raw observations at every env step (48 Hz), its
 expert's actions, rewards, numeric infos and the reset seed (format:
-``agents.imitation.data``). Frames are stored unstacked: ``--history`` is recorded as the
-suggested frame stack, applied by the loader (``load_demonstrations``) with the learner's
-action repeat as the stride. Episode ``i`` is reset with seed ``--seed + i``; resetting the
-same view (``make_view``) with that seed and stepping the recorded actions replays it.
+``agents.imitation.data``). Frames are stored unstacked: ``--history`` and ``--history-stride``
+are recorded as the suggested frame stack (``train.imitate``'s defaults), applied by the loader
+(``load_demonstrations``) with frames the learner's action repeat times the history stride env
+steps apart. Episode ``i`` is reset with seed ``--seed + i``; resetting the same view
+(``make_view``) with that seed and stepping the recorded actions replays it.
 
 Datasets land under ``--out`` (Minari's ``MINARI_DATASETS_PATH``; default ``runs/datasets``),
 never in ``~/.minari``. An existing dataset id is refused (nothing is overwritten).
@@ -122,6 +123,7 @@ def dataset_record(args: argparse.Namespace, view: SingleAgentEnv) -> dict[str, 
         "seed": args.seed,
         "episodes": args.episodes,
         "history": args.history,
+        "history_stride": args.history_stride,
         "time_limit_s": args.time_limit,
         "reward": view.reward_mode,
         "ctrl_hz": int(env.config.sim.ctrl_hz),
@@ -190,6 +192,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--dataset-id", required=True, help="Minari id, namespace/name-v<N>")
     p.add_argument("--out", default=DEFAULT_ROOT, help="datasets folder (MINARI_DATASETS_PATH)")
     p.add_argument("--history", type=int, default=4, help="suggested frame stack (recorded)")
+    p.add_argument(
+        "--history-stride",
+        type=int,
+        default=1,
+        help="suggested decisions between stacked frames (recorded)",
+    )
     p.add_argument("--time-limit", type=float, help="episode time limit override (s)")
     return p
 
@@ -198,6 +206,7 @@ def check_args(args: argparse.Namespace) -> None:
     """Clear errors for bad values, before any episode is run."""
     check_dataset_id(args.dataset_id)
     check_history(args.history, "--history")
+    check_history(args.history_stride, "--history-stride")
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
     if args.seed < 0:

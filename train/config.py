@@ -110,6 +110,9 @@ class EnvSection:
     history: int = 1
     """Observations the learner sees per decision (frame stack, ``agents.imitation.history``;
     replace mode only): the expert it imitates is stateful (link hysteresis, escape timers)."""
+    history_stride: int = 1
+    """Decisions between the stacked frames (1: the last ``history`` decisions), so the stack
+    spans ``(history - 1) * history_stride`` decisions; no effect with ``history`` 1."""
 
     def reward_config(self) -> RewardConfig:
         return dataclasses.replace(RewardConfig(), **self.reward_weights)
@@ -128,6 +131,7 @@ class EnvSection:
         if self.time_limit_s is not None:
             _finite(self.time_limit_s, "env.time_limit_s", 0.0, strict=True)
         _positive_int(self.history, "env.history")
+        _positive_int(self.history_stride, "env.history_stride")
 
 
 @dataclass(frozen=True)
@@ -227,6 +231,12 @@ class TrainConfig:
     init_from: str | None = None
     """A replace model folder (e.g. a clone from ``python -m train.imitate``) whose policy
     weights and observation statistics start a fresh run (``agents.imitation.warm_start``)."""
+    num_envs: int = 1
+    """Worlds stepped together: 1 is one env behind SB3's ``DummyVecEnv``; N > 1 is a
+    ``hetswarm_marl.vector_env`` of N worlds with the partners (and a residual's base)
+    predicting in batch (``train.vector``; replace mode, or residual mode without gate or
+    threat features, and ``env.history`` 1). SB3 then collects N transitions per step, so
+    PPO's ``n_steps`` counts per world."""
     env: EnvSection = field(default_factory=EnvSection)
     residual: ResidualSection = field(default_factory=ResidualSection)
     normalize: NormalizeSection = field(default_factory=NormalizeSection)
@@ -237,7 +247,7 @@ class TrainConfig:
         _one_of(self.mode, MODES, "mode")
         _one_of(self.learner, LEARNERS, "learner agent")
         _one_of(self.suite, SUITES, "suite")
-        for name in ("steps", "checkpoint_every", "torch_threads"):
+        for name in ("steps", "checkpoint_every", "torch_threads", "num_envs"):
             _positive_int(getattr(self, name), name)
         if not _is_int(self.seed) or self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {_short(self.seed)}")
@@ -254,6 +264,7 @@ class TrainConfig:
                 f"partners must be a mapping agent -> path, got {_short(self.partners)}"
             )
         check_hyper(self.algo, self.hyper)
+        self._check_num_envs()
         if self.mode == "residual" and self.env.history > 1:
             raise ValueError("env.history > 1 is for replace mode (a residual sees the expert)")
         for agent, path in (self.partners or {}).items():
@@ -264,6 +275,22 @@ class TrainConfig:
             not isinstance(self.init_from, str) or not Path(self.init_from).exists()
         ):
             raise ValueError(f"init_from: no model folder at {_short(self.init_from)}")
+
+    def _check_num_envs(self) -> None:
+        if self.num_envs == 1:
+            return
+        unsupported = {
+            "residual.gate": self.mode == "residual" and self.residual.gate,
+            "residual.features: threat": self.mode == "residual"
+            and self.residual.features == "threat",
+            "env.history > 1": self.env.history > 1,
+        }
+        bad = [name for name, on in unsupported.items() if on]
+        if bad:
+            raise ValueError(
+                f"num_envs > 1 (the batched vector env) does not support {', '.join(bad)}; "
+                "use num_envs: 1"
+            )
 
     def hyperparameters(self) -> dict[str, Any]:
         """SB3 constructor arguments: the algorithm's defaults updated by ``hyper``."""

@@ -3,7 +3,10 @@
 
 Order: parallel env -> SingleAgentEnv (partners: the expert) -> ResidualActionWrapper (residual
 mode; base: the learner's expert) -> ActionRepeat, or GatedRepeat for a gated residual ->
-Monitor -> DummyVecEnv -> VecNormalize.
+HistoryObservation (``env.history`` > 1: frames ``env.history_stride`` decisions apart) ->
+Monitor -> DummyVecEnv -> VecNormalize. With ``num_envs`` > 1: ``train.vector`` (a
+``vector_env`` of N worlds -> ``SingleAgentVecEnv`` with batched partners -> VecMonitor ->
+VecNormalize).
 """
 
 from __future__ import annotations
@@ -85,7 +88,7 @@ def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
     elif cfg.env.action_repeat > 1:
         view = ActionRepeat(view, cfg.env.action_repeat)
     if cfg.env.history > 1:
-        view = HistoryObservation(view, cfg.env.history)
+        view = HistoryObservation(view, cfg.env.history, cfg.env.history_stride)
     if monitor:
         from stable_baselines3.common.monitor import Monitor
 
@@ -94,10 +97,17 @@ def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
 
 
 def make_vec_env(cfg: TrainConfig, stats_path: str | None = None) -> Any:
-    """DummyVecEnv + VecNormalize (fresh, or with statistics loaded from ``stats_path``)."""
+    """DummyVecEnv (``num_envs`` 1), or the batched vector env of ``train.vector``
+    (``num_envs`` > 1), + VecNormalize (fresh, or with statistics loaded from
+    ``stats_path``)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    venv = DummyVecEnv([lambda: make_single_env(cfg)])
+    if cfg.num_envs > 1:
+        from train.vector import make_batched_vec_env
+
+        venv = make_batched_vec_env(cfg)
+    else:
+        venv = DummyVecEnv([lambda: make_single_env(cfg)])
     if stats_path is not None:
         return VecNormalize.load(stats_path, venv)
     n = cfg.normalize

@@ -9,16 +9,20 @@ Example::
     python -m train --mode replace --learner rover_0 --init-from runs/bc-rover ...  # fine-tune
 
 The learner's policy is an SB3 ``MlpPolicy`` (PPO's by default) on a frame stack of
-``--history`` decision observations taken ``--action-repeat`` env steps apart
-(``agents.imitation.history``). It is cloned on every step of the demonstrations
+``--history`` decision observations taken ``--history-stride`` decisions apart, one decision
+every ``--action-repeat`` env steps: frames ``--action-repeat * --history-stride`` env steps
+apart, so a stack spans ``(history - 1) * history_stride`` decisions
+(``agents.imitation.history``; both default to the dataset's suggestion, a stride of 1 for a
+dataset that records none). It is cloned on every step of the demonstrations
 (``agents.imitation.bc``), then each DAgger round rolls it out on fresh training layouts of the
 dataset's suite with the expert relabelling every decision (``agents.imitation.dagger``) and
 retrains on the aggregate.
 
-``--out`` is a model folder (``config.yaml``, ``model.zip``, ``vecnormalize.npz``) that
-``agents.sb3.load_policy`` and ``python -m eval --policy`` load, holding the final policy; the
-stages are model folders too (``bc/``, ``dagger-1/``, ...), and ``imitation.json`` records
-the data sizes, losses, action errors and rollout outcomes of each stage.
+``--out`` is a model folder (``config.yaml`` with ``env.history`` and ``env.history_stride``,
+``model.zip``, ``vecnormalize.npz``) that ``agents.sb3.load_policy`` and ``python -m eval
+--policy`` load, holding the final policy; the stages are model folders too (``bc/``,
+``dagger-1/``, ...), and ``imitation.json`` records the data sizes, losses, action errors and
+rollout outcomes of each stage.
 """
 
 from __future__ import annotations
@@ -72,6 +76,8 @@ class Plan:
     suite: str
     time_limit_s: float | None
     history: int
+    history_stride: int
+    """Decisions between the stacked frames."""
     action_repeat: int
     net_arch: list[int]
     seed: int
@@ -93,6 +99,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--learner", choices=LEARNERS, help="default: the dataset's")
     p.add_argument("--algo", choices=ALGOS, default="ppo")
     p.add_argument("--history", type=int, help="frames stacked (default: the dataset's)")
+    p.add_argument(
+        "--history-stride",
+        type=int,
+        help="decisions between stacked frames (default: the dataset's, else 1)",
+    )
     p.add_argument("--action-repeat", type=int, default=EnvSection.action_repeat)
     p.add_argument("--net-arch", default="64,64", help="hidden widths, e.g. 256,256")
     p.add_argument("--epochs", type=int, default=20, help="BC epochs on the demonstrations")
@@ -133,6 +144,8 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
             f"--learner {learner} but dataset {args.dataset!r} records {info['learner']}"
         )
     history = check_history(info["history"] if args.history is None else args.history, "--history")
+    stride = info.get("history_stride", 1) if args.history_stride is None else args.history_stride
+    stride = check_history(stride, "--history-stride")
     repeat = check_history(args.action_repeat, "--action-repeat")
     bc = BCConfig(args.epochs, args.batch_size, args.lr, args.loss, seed=args.seed)
     return Plan(
@@ -144,6 +157,7 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
         suite=args.suite or info["suite"],
         time_limit_s=info.get("time_limit_s") if args.time_limit is None else args.time_limit,
         history=history,
+        history_stride=stride,
         action_repeat=repeat,
         net_arch=_net_arch(args.net_arch),
         seed=args.seed,
@@ -157,7 +171,8 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
 
 def model_config(plan: Plan, folder: Path) -> dict[str, Any]:
     """The folder's ``config.yaml``: a resolved ``replace`` training config (what
-    ``load_policy`` and ``--init-from`` read) with the frame stack as ``env.history``."""
+    ``load_policy`` and ``--init-from`` read) with the frame stack as ``env.history`` and
+    ``env.history_stride``."""
     from train.runner import record
 
     cfg = TrainConfig(
@@ -172,6 +187,7 @@ def model_config(plan: Plan, folder: Path) -> dict[str, Any]:
     )
     data = cfg.to_dict() | record()
     data["env"]["history"] = plan.history
+    data["env"]["history_stride"] = plan.history_stride
     return data
 
 
@@ -206,7 +222,9 @@ def clone(plan: Plan, demos: Demonstrations, obs_space: Any, act_space: Any) -> 
 
 def imitate(plan: Plan) -> list[dict[str, Any]]:
     """BC then DAgger as planned; writes ``plan.out`` and returns the stage records."""
-    demos, _ = load_demonstrations(plan.dataset, plan.data_root, plan.history, plan.action_repeat)
+    demos, _ = load_demonstrations(
+        plan.dataset, plan.data_root, plan.history, plan.action_repeat, plan.history_stride
+    )
     view, expert = make_view(plan.learner, plan.suite, plan.time_limit_s)
     try:
         obs_space = stacked_space(view.observation_space, plan.history)
@@ -229,6 +247,7 @@ def imitate(plan: Plan) -> list[dict[str, Any]]:
             plan.history,
             plan.action_repeat,
             on_round=saved,
+            history_stride=plan.history_stride,
         )
     finally:
         view.close()

@@ -55,6 +55,8 @@ def plan_run(cfg: TrainConfig, resume: bool) -> RunPlan:
     if not cfg_file.is_file():
         raise RunDirError(f"cannot resume {out}: it has no {CONFIG_NAME}")
     stored = yaml.safe_load(cfg_file.read_text())
+    if isinstance(stored, dict):
+        stored.setdefault("num_envs", 1)  # runs recorded before the key existed had one env
     diff = config_differences(stored, cfg.to_dict(), ignore=RESUMABLE_CHANGES)
     if diff:
         raise RunDirError(

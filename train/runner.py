@@ -62,16 +62,15 @@ def build_model(plan: RunPlan, venv: Any) -> Any:
         if cfg.init_from is not None:
             from agents.imitation.warm_start import init_from_model
 
-            history = cfg.env.history
-            repeat = cfg.env.action_repeat
             init_from_model(
                 model,
                 venv,
                 cfg.init_from,
                 algo=cfg.algo,
                 learner=cfg.learner,
-                action_repeat=repeat,
-                history=history,
+                action_repeat=cfg.env.action_repeat,
+                history=cfg.env.history,
+                history_stride=cfg.env.history_stride,
             )
         return model
     model = cls.load(str(plan.checkpoint), env=venv, device="cpu")

@@ -18,10 +18,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-OBSTACLE_STRIDE = 8
-"""Values per obstacle entry: near_dx, near_dy, dist, vx, vy, radius, is_low, valid."""
-DRONE_MATE_STRIDE = 7
-"""Values per drone teammate entry: dx, dy, dz, vx, vy, vz, valid."""
+from agents.expert.columns import DEFAULT_DRONE_MATES, DEFAULT_OBSTACLES, TableColumns
 
 
 @dataclass(frozen=True)
@@ -98,23 +95,29 @@ def attraction(gx: float, gy: float, p: APFParams) -> tuple[float, float]:
 
 
 def obstacle_repulsion(
-    vals: Sequence[float], start: int, count: int, p: APFParams
+    vals: Sequence[float],
+    start: int,
+    count: int,
+    p: APFParams,
+    cols: TableColumns = DEFAULT_OBSTACLES,
 ) -> tuple[float, float]:
-    """Summed repulsion of ``count`` obstacle entries laid out from index ``start`` of ``vals``.
+    """Summed repulsion of ``count`` obstacle entries laid out from index ``start`` of ``vals``
+    (rows of ``cols``: ``near_dx``, ``near_dy``, ``dist``, ``valid`` are read).
 
     Each entry gives the vector to the obstacle's nearest surface point and the surface
     distance; the force points away from that point (toward it when the centre is inside).
     """
     fx = fy = 0.0
+    inx, iny, idist, ivalid = cols["near_dx"], cols["near_dy"], cols["dist"], cols["valid"]
     for k in range(count):
-        b = start + OBSTACLE_STRIDE * k
-        if vals[b + 7] < 0.5:
+        b = start + cols.stride * k
+        if vals[b + ivalid] < 0.5:
             break  # entries are nearest first, padding last
-        dist = vals[b + 2]
+        dist = vals[b + idist]
         mag = repulsion_magnitude(dist, p)
         if mag == 0.0:
             continue
-        nx, ny = vals[b], vals[b + 1]
+        nx, ny = vals[b + inx], vals[b + iny]
         n = math.hypot(nx, ny)
         if n < 1e-9:
             continue
@@ -126,15 +129,21 @@ def obstacle_repulsion(
 
 
 def mate_repulsion(
-    vals: Sequence[float], start: int, count: int, p: APFParams
+    vals: Sequence[float],
+    start: int,
+    count: int,
+    p: APFParams,
+    cols: TableColumns = DEFAULT_DRONE_MATES,
 ) -> tuple[float, float]:
-    """Repulsion from other drones (entries dx, dy, dz, ..., valid: teammate minus self)."""
+    """Repulsion from other drones (rows of ``cols``: ``dx``, ``dy``, ``dz`` teammate minus
+    self, ``valid``)."""
     fx = fy = 0.0
+    idx, idy, idz, ivalid = cols["dx"], cols["dy"], cols["dz"], cols["valid"]
     for k in range(count):
-        b = start + DRONE_MATE_STRIDE * k
-        if vals[b + 6] < 0.5:
+        b = start + cols.stride * k
+        if vals[b + ivalid] < 0.5:
             continue
-        dx, dy, dz = vals[b], vals[b + 1], vals[b + 2]
+        dx, dy, dz = vals[b + idx], vals[b + idy], vals[b + idz]
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
         mag = repulsion_magnitude(r - p.mate_radius, p)
         rxy = math.hypot(dx, dy)

@@ -41,6 +41,12 @@ from agents.expert.avoidance import (
     brake,
     turn_guard,
 )
+from agents.expert.columns import (
+    DRONE_MATE_COLUMNS,
+    OBSTACLE_COLUMNS,
+    ROVER_MATE_COLUMNS,
+    TableColumns,
+)
 from agents.expert.follower import Obstacle, ObstacleLinkParams, ObstacleLinks
 from agents.expert.formation import FormationParams
 from agents.expert.impedance import ImpedanceParams, LeaderLink
@@ -59,9 +65,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-ROVER_MATE_STRIDE = 5
-"""Values per rover teammate entry: dx, dy, vx, vy, valid."""
 
 DRONE_DIAGNOSTICS = ("planned_x", "planned_y", "apf_force", "commanded_speed")
 """Keys of ``ExpertDronePolicy.diagnostics``."""
@@ -150,6 +153,8 @@ class ExpertDronePolicy(_BasePolicy):
         self._i = _starts(layout)
         self._k = layout.shapes["obstacles"][0]
         self._t = layout.shapes["teammates"][0]
+        self._ocols = TableColumns.of(layout, "obstacles", OBSTACLE_COLUMNS)
+        self._mcols = TableColumns.of(layout, "teammates", DRONE_MATE_COLUMNS)
         self._vmax_xy, self._vmax_z = max_speed_xy, max_speed_z
         self._dt = dt
         self._escape = StallEscape(self.params, dt)
@@ -168,8 +173,8 @@ class ExpertDronePolicy(_BasePolicy):
         g = i["goal_rel"]
         gx, gy, gz = vals[g], vals[g + 1], vals[g + 2]
         ax, ay = attraction(gx, gy, p)
-        rx, ry = obstacle_repulsion(vals, i["obstacles"], self._k, p)
-        mx, my = mate_repulsion(vals, i["teammates"], self._t, p)
+        rx, ry = obstacle_repulsion(vals, i["obstacles"], self._k, p, self._ocols)
+        mx, my = mate_repulsion(vals, i["teammates"], self._t, p, self._mcols)
         rx, ry = rx + mx, ry + my
         fx, fy = ax + rx, ay + ry
         if p.escape:
@@ -245,6 +250,8 @@ class ExpertRoverPolicy(_BasePolicy):
         self._i = _starts(layout)
         self._k = layout.shapes["obstacles"][0]
         self._t = layout.shapes["teammates"][0]
+        ocols = TableColumns.of(layout, "obstacles", OBSTACLE_COLUMNS)
+        self._mcols = TableColumns.of(layout, "teammates", ROVER_MATE_COLUMNS)
         self._vmax, self._wmax = max_speed, max_yaw_rate
         self._dt = dt
         self._on_path = self.formation.frame == "path"
@@ -253,7 +260,7 @@ class ExpertRoverPolicy(_BasePolicy):
         self._link = LeaderLink(self.impedance, dt)
         self._planned = LeaderLink(self.impedance, dt)
         self._path = LeaderPath()
-        self._obstacles = ObstacleLinks(self.links_params, dt, bounds)
+        self._obstacles = ObstacleLinks(self.links_params, dt, bounds, ocols)
         self._check = MovingObstacleCheck(self.avoid)
         self._check.bounds = bounds
         self._mates: list[Obstacle] = []
@@ -439,18 +446,20 @@ class ExpertRoverPolicy(_BasePolicy):
         d["linked_obstacles"] = float(len(self._obstacles.links))
 
     def _t_valid(self, vals: list[float]) -> bool:
-        return vals[self._i["teammates"] + 4] >= 0.5
+        return vals[self._i["teammates"] + self._mcols["valid"]] >= 0.5
 
     def _with_mates(self, vals: list[float], px: float, py: float) -> list[Obstacle]:
         """Observed obstacles plus the other rovers (as obstacles of ``mate_radius``)."""
         out = self._mates
         out[:] = self._obstacles.seen
         b0, r, reach = self._i["teammates"], self.formation.mate_radius, self.formation.mate_range
+        c = self._mcols
+        idx, idy, ivx, ivy, ivalid = c["dx"], c["dy"], c["vx"], c["vy"], c["valid"]
         for k in range(self._t):
-            b = b0 + ROVER_MATE_STRIDE * k
-            dx, dy = vals[b], vals[b + 1]
-            if vals[b + 4] >= 0.5 and dx * dx + dy * dy < reach * reach:
-                out.append(Obstacle(px + dx, py + dy, r, vals[b + 2], vals[b + 3]))
+            b = b0 + c.stride * k
+            dx, dy = vals[b + idx], vals[b + idy]
+            if vals[b + ivalid] >= 0.5 and dx * dx + dy * dy < reach * reach:
+                out.append(Obstacle(px + dx, py + dy, r, vals[b + ivx], vals[b + ivy]))
         return out
 
 

@@ -23,7 +23,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from agents.expert.apf import OBSTACLE_STRIDE
+from agents.expert.columns import DEFAULT_OBSTACLES, TableColumns
 
 
 @dataclass(frozen=True)
@@ -153,22 +153,26 @@ def read_obstacles(
     out: list[Obstacle],
     static_range: float = math.inf,
     moving_range: float = math.inf,
+    cols: TableColumns = DEFAULT_OBSTACLES,
 ) -> list[Obstacle]:
-    """Fill ``out`` with the valid obstacle entries laid out from ``vals[start]``, skipping
-    static ones whose surface is farther than ``static_range`` (m) and moving ones farther than
-    ``moving_range`` (m)."""
+    """Fill ``out`` with the valid obstacle entries laid out from ``vals[start]`` (rows of
+    ``cols``), skipping static ones whose surface is farther than ``static_range`` (m) and
+    moving ones farther than ``moving_range`` (m)."""
     out.clear()
+    c = cols
+    inx, iny, idist, ivx, ivy = c["near_dx"], c["near_dy"], c["dist"], c["vx"], c["vy"]
+    ir, ilow, ivalid = c["radius"], c["is_low"], c["valid"]
     for k in range(count):
-        b = start + OBSTACLE_STRIDE * k
-        dist = vals[b + 2]
-        if vals[b + 7] < 0.5 or dist > moving_range:
+        b = start + c.stride * k
+        dist = vals[b + idist]
+        if vals[b + ivalid] < 0.5 or dist > moving_range:
             break  # entries are nearest first
-        vx, vy = vals[b + 3], vals[b + 4]
+        vx, vy = vals[b + ivx], vals[b + ivy]
         if dist > static_range and abs(vx) + abs(vy) < 1e-3:
             continue
-        r = vals[b + 5]
-        cx, cy = obstacle_centre(px, py, vals[b], vals[b + 1], dist, r)
-        out.append(Obstacle(cx, cy, r, vx, vy, vals[b + 6] >= 0.5))
+        r = vals[b + ir]
+        cx, cy = obstacle_centre(px, py, vals[b + inx], vals[b + iny], dist, r)
+        out.append(Obstacle(cx, cy, r, vx, vy, vals[b + ilow] >= 0.5))
     return out
 
 
@@ -184,9 +188,12 @@ class ObstacleLinks:
         p: ObstacleLinkParams,
         dt: float,
         bounds: tuple[float, float, float, float] | None = None,
+        cols: TableColumns = DEFAULT_OBSTACLES,
     ):
         self.p = p
         self.dt = dt
+        self.cols = cols
+        """Where each obstacle entry sits in an observation row (from the layout)."""
         self.bounds = bounds if p.boundary else None
         """Arena ``(x_min, x_max, y_min, y_max)`` in m, or None if unknown or not used."""
         self._alpha = 1.0 - math.exp(-dt / p.speed_avg_tau)
@@ -235,7 +242,9 @@ class ObstacleLinks:
         p = self.p
         self.avg_speed += self._alpha * (abs(speed) - self.avg_speed)
         self.deflection = max(self.k_impf() * p.r_imp, p.min_clearance)
-        seen = read_obstacles(vals, start, count, px, py, self.seen, p.static_range, p.moving_range)
+        seen = read_obstacles(
+            vals, start, count, px, py, self.seen, p.static_range, p.moving_range, self.cols
+        )
         kept: list[Obstacle] = []
         for link in self.links:
             ob = self._match(link)

@@ -2,7 +2,8 @@
 
 Each round rolls out episodes in the learner's raw single-agent view (``SingleAgentEnv``, one
 env step per call, partners inside the view). The learner decides every ``repeat`` env steps
-on its ``history``-frame stack (``FrameHistory``, as the deployed ``SB3Policy`` does) and its
+on its stack of ``history`` decision frames ``history_stride`` decisions apart
+(``FrameHistory``, as the deployed ``SB3Policy`` does) and its
 action is held in between; at each decision the expert takes over instead, until the next
 decision, with probability ``beta`` (``beta * beta_decay ** round``: mostly expert early, the
 learner alone later). The learner's own expert runs alongside on the raw observation at
@@ -83,13 +84,14 @@ def relabelled_rollout(
     beta: float,
     rng: np.random.Generator,
     seed: int,
+    history_stride: int = 1,
 ) -> Rollout:
     """One episode driven by ``act`` (stacked raw observation -> action) mixed with ``expert``
     (see the module docstring); every decision's stacked observation labelled by the expert."""
     history, repeat = check_history(history), check_history(repeat, "action_repeat")
+    stack = FrameHistory(history, history_stride)
     obs, _ = env.reset(seed=seed)
     expert.reset()
-    stack = FrameHistory(history)
     observations, labels = [], []
     held: np.ndarray | None = None
     by_expert, n_expert, info = False, 0, {}
@@ -131,10 +133,12 @@ def dagger(
     history: int,
     repeat: int,
     on_round: Callable[[int, dict[str, Any]], None] | None = None,
+    history_stride: int = 1,
 ) -> tuple[Demonstrations, list[dict[str, Any]]]:
     """``cfg.rounds`` DAgger rounds on ``policy`` (trained in place), starting from ``data``
-    (normally the demonstrations it was cloned on); the aggregated data and one record per
-    round. ``on_round(r, record)`` runs after each retraining (e.g. to save the stage)."""
+    (normally the demonstrations it was cloned on, stacked with the same ``history``,
+    ``history_stride`` and ``repeat``); the aggregated data and one record per round.
+    ``on_round(r, record)`` runs after each retraining (e.g. to save the stage)."""
     records = []
     rng = np.random.default_rng([cfg.seed, 7])
     for r in range(cfg.rounds):
@@ -143,7 +147,11 @@ def dagger(
         rollouts = []
         for i in range(cfg.episodes_per_round):
             seed = cfg.seed + r * cfg.episodes_per_round + i
-            rollouts.append(relabelled_rollout(env, expert, act, history, repeat, beta, rng, seed))
+            rollouts.append(
+                relabelled_rollout(
+                    env, expert, act, history, repeat, beta, rng, seed, history_stride
+                )
+            )
         for ro in rollouts:
             data = data.concat(ro.pairs)
         new = [ro.pairs for ro in rollouts]

@@ -8,11 +8,13 @@ Format (one dataset = one learner agent of one suite):
   the single-agent view's reward, ``infos`` the learner's numeric env infos (reset first), and
   the episode ``seed``: reset the same view with that seed and step the actions to replay it;
 - the dataset metadata key ``hetswarm`` (``dataset_info``) records the learner, suite, first
-  seed, time limit, reward mode, expert digest and the suggested ``history``.
+  seed, time limit, reward mode, expert digest and the suggested ``history`` (and, in datasets
+  written since it existed, ``history_stride``).
 
-The raw frames are stored, not stacks: the history length and the stride between frames (the
-learner's action repeat) are the loader's choice (``load_demonstrations``), so one dataset
-serves every ``history`` x ``action_repeat``.
+The raw frames are stored, not stacks: the history length and the spacing of its frames (the
+learner's action repeat times its ``history_stride``, in env steps) are the loader's choice
+(``load_demonstrations``), so one dataset serves every ``history`` x ``history_stride`` x
+``action_repeat``.
 
 Minari finds datasets under ``MINARI_DATASETS_PATH`` (else ``~/.minari``); ``datasets_root``
 points it at a project folder for the duration of a block.
@@ -135,13 +137,16 @@ def episode_pairs(episode: Any, history: int, stride: int) -> Demonstrations:
 
 
 def load_demonstrations(
-    dataset_id: str, root: str | Path, history: int, stride: int = 1
+    dataset_id: str, root: str | Path, history: int, stride: int = 1, history_stride: int = 1
 ) -> tuple[Demonstrations, dict[str, Any]]:
     """Every step of every episode of a ``train.collect`` dataset as pairs whose observations
-    stack ``history`` frames ``stride`` env steps apart, and the dataset's ``hetswarm`` info."""
+    stack ``history`` frames ``stride * history_stride`` env steps apart, and the dataset's
+    ``hetswarm`` info. ``stride``: env steps per learner decision (its action repeat);
+    ``history_stride``: decisions between the frames (``agents.imitation.history``)."""
     history, stride = check_history(history), check_history(stride, "stride")
+    steps = stride * check_history(history_stride, "history_stride")
     dataset = open_dataset(dataset_id, root)
-    parts = [episode_pairs(ep, history, stride) for ep in dataset.iterate_episodes()]
+    parts = [episode_pairs(ep, history, steps) for ep in dataset.iterate_episodes()]
     if not parts:
         raise ValueError(f"dataset {dataset_id!r} has no episodes")
     observations = np.concatenate([p.observations for p in parts])

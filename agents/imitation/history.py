@@ -1,19 +1,24 @@
 """Observation history (frame stack) of a learner that imitates a stateful expert.
 
 The expert keeps state (link hysteresis, escape timers), so a memoryless policy cannot copy it
-from one observation; the learner sees its last ``k`` decision observations instead, oldest
-first, flattened to one vector of ``k * n`` values. At an episode start the history is filled
-with the first observation (gymnasium's ``FrameStackObservation`` with ``padding_type="reset"``
-followed by ``FlattenObservation`` gives the same vectors).
+from one observation; the learner sees ``k`` of its decision observations instead, taken
+``stride`` decisions apart: frames ``t - (k-1)*stride, ..., t - stride, t`` (in decisions),
+oldest first, flattened to one vector of ``k * n`` values. A frame older than the episode
+start is the episode's first observation (at an episode start every slot is the first
+observation). With ``stride`` 1 (the default) the frames are the last ``k`` decisions
+(gymnasium's ``FrameStackObservation`` with ``padding_type="reset"`` followed by
+``FlattenObservation`` gives the same vectors); a larger stride makes a ``k``-frame stack span
+``(k-1) * stride`` decisions, e.g. the seconds of a leader's flown path rather than 83 ms.
 
 One convention serves the three places that stack:
 
-- ``HistoryObservation``: a gymnasium wrapper, placed *above* ``ActionRepeat``, so consecutive
-  frames are one learner decision (``action_repeat`` env steps) apart;
+- ``HistoryObservation``: a gymnasium wrapper, placed *above* ``ActionRepeat``, so one step of
+  it is one learner decision (``action_repeat`` env steps);
 - ``FrameHistory``: the deployed policy's stacker (``agents.sb3.SB3Policy`` pushes one frame
   per decision);
 - ``stack_episode``: an offline loader's stacker for an episode recorded at every env step,
-  with ``stride = action_repeat`` (frame ``t - j * stride``, clamped to the first).
+  with ``stride = action_repeat * history_stride`` env steps (frame ``t - j * stride``,
+  clamped to the first).
 """
 
 from __future__ import annotations
@@ -43,11 +48,14 @@ def stacked_space(space: gym.spaces.Box, k: int) -> gym.spaces.Box:
 
 
 class FrameHistory:
-    """The last ``k`` pushed observations, flattened (see the module docstring)."""
+    """``k`` pushed observations ``stride`` pushes apart, the newest last, flattened (see the
+    module docstring); it keeps the last ``(k-1) * stride + 1`` observations."""
 
-    def __init__(self, k: int):
+    def __init__(self, k: int, stride: int = 1):
         self.k = check_history(k)
-        self._frames: deque[np.ndarray] = deque(maxlen=self.k)
+        self.stride = check_history(stride, "history_stride")
+        self.size = (self.k - 1) * self.stride + 1  # observations kept: the stack's span
+        self._frames: deque[np.ndarray] = deque(maxlen=self.size)
 
     def reset(self) -> None:
         self._frames.clear()
@@ -62,18 +70,19 @@ class FrameHistory:
                 f"observation has {obs.size} values; the history holds {self._frames[-1].size}"
             )
         if not self._frames:
-            self._frames.extend(obs.copy() for _ in range(self.k))
+            self._frames.extend(obs.copy() for _ in range(self.size))
         else:
             self._frames.append(obs.copy())
-        return np.concatenate(self._frames)
+        return np.concatenate([self._frames[i] for i in range(0, len(self._frames), self.stride)])
 
 
 class HistoryObservation(gym.ObservationWrapper):
-    """A 1-D Box env whose observation is its last ``k`` observations (``FrameHistory``)."""
+    """A 1-D Box env whose observation is ``k`` of its observations ``stride`` steps apart
+    (``FrameHistory``)."""
 
-    def __init__(self, env: gym.Env, k: int):
+    def __init__(self, env: gym.Env, k: int, stride: int = 1):
         super().__init__(env)
-        self.history = FrameHistory(k)
+        self.history = FrameHistory(k, stride)
         self.observation_space = stacked_space(env.observation_space, k)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -86,7 +95,8 @@ class HistoryObservation(gym.ObservationWrapper):
 
 def stack_episode(observations: np.ndarray, k: int, stride: int = 1) -> np.ndarray:
     """Row ``t``: frames ``t - (k-1)*stride, ..., t - stride, t`` (clamped to frame 0) of an
-    episode's ``(T, n)`` observations, flattened to ``(T, k * n)``."""
+    episode's ``(T, n)`` observations, flattened to ``(T, k * n)``. For an episode recorded at
+    every env step, ``stride`` is ``action_repeat * history_stride`` env steps."""
     k, stride = check_history(k), check_history(stride, "stride")
     obs = np.asarray(observations, dtype=np.float32)
     if obs.ndim != 2:

@@ -5,7 +5,8 @@ SB3 model and its observation statistics into the run's ``VecNormalize``, so the
 decisions of the run are the folder's policy's. Nothing is unpickled: the weights are the
 zip's ``policy.pth`` (``agents.sb3.read_weights``), the statistics ``vecnormalize.npz``.
 The folder must be a ``replace`` model of the same algorithm, learner, action repeat and
-observation history, with the same layer widths; any difference is a ``ValueError`` naming it.
+observation history (frames and their stride; the stride is not compared for a single frame),
+with the same layer widths; any difference is a ``ValueError`` naming it.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from agents.sb3 import (
     config_history,
+    config_history_stride,
     config_repeat,
     read_config,
     read_stats,
@@ -36,10 +38,16 @@ def _check_recorded(cfg: dict, expected: dict[str, Any], where: Path) -> None:
         "learner": cfg.get("learner"),
         "env.action_repeat": config_repeat(cfg),
         "env.history": config_history(cfg),
+        "env.history_stride": _effective_stride(config_history(cfg), config_history_stride(cfg)),
     }
     wrong = [f"{k}: {got[k]!r} (this run: {v!r})" for k, v in expected.items() if got[k] != v]
     if wrong:
         raise ValueError(f"init_from {where.parent} does not fit this run: {'; '.join(wrong)}")
+
+
+def _effective_stride(history: int, stride: int) -> int:
+    """The stride that changes what a policy sees: none (1) for a single frame."""
+    return stride if history > 1 else 1
 
 
 def _load_weights(model: Any, state: dict, where: Path) -> None:
@@ -97,6 +105,7 @@ def init_from_model(
     learner: str,
     action_repeat: int,
     history: int = 1,
+    history_stride: int = 1,
 ) -> None:
     """Load the policy of the model folder ``path`` into ``model`` and its observation
     statistics into ``venv`` (see the module docstring)."""
@@ -108,6 +117,7 @@ def init_from_model(
         "learner": learner,
         "env.action_repeat": action_repeat,
         "env.history": history,
+        "env.history_stride": _effective_stride(history, history_stride),
     }
     _check_recorded(cfg, expected, cfg_path)
     state = read_weights(algo, model_path)

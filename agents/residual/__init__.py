@@ -8,7 +8,9 @@ env library ``hetswarm_marl`` knows nothing of them.
 - ``gate``: ``ThreatGate`` / ``GateParams``, open only while a fast obstacle is close;
 - ``threat_view``: ``ThreatView``, the compact goal-frame input of a threat residual;
 - ``wrappers``: the Gymnasium wrappers that train them (``ResidualActionWrapper``,
-  ``GatedRepeat``), above ``hetswarm_marl.wrappers.SingleAgentEnv``.
+  ``GatedRepeat``), above ``hetswarm_marl.wrappers.SingleAgentEnv``;
+- ``vec``: ``ResidualVecAdapter``, the residual composition for the batched single-agent
+  env of a vector env (``hetswarm_marl.wrappers.vec_single_agent``).
 """
 
 from agents.residual.compose import (
@@ -20,6 +22,7 @@ from agents.residual.compose import (
 )
 from agents.residual.gate import GateParams, ThreatGate
 from agents.residual.threat_view import ThreatView
+from agents.residual.vec import ResidualVecAdapter
 from agents.residual.wrappers import GatedRepeat, ResidualActionWrapper
 
 __all__ = [
@@ -28,6 +31,7 @@ __all__ = [
     "HeldPolicy",
     "ResidualActionWrapper",
     "ResidualPolicy",
+    "ResidualVecAdapter",
     "ThreatGate",
     "ThreatView",
     "compose",

@@ -62,11 +62,17 @@ Arguments (``EnvConfig``)
     n_drones, n_rovers; action_mode; render_mode (None, "rgb_array", "human" -- needs a display);
     link_break_m; sim, drone, rover, obs, reward (dataclasses or dicts).
 
+Vector version
+    ``hetswarm_marl.vector_env(num_envs=N, **arguments above)``: N worlds in one process,
+    batched (dict of (N, ...) arrays per agent, Gymnasium ``SAME_STEP`` autoreset), world i
+    bit-identical to this env reset with ``seed + i``; see ``hetswarm_marl.envs.vector.env``.
+
 Version history
     v0: first release.
     v0 (package 0.2): infos are numeric with fixed keys (integer codes for termination reason
         and collision kind, sentinels with validity flags); vehicle bodies are built from their
         parameters; arguments and scenario files are validated for type, finiteness and range.
+    v0 (package 0.2, issue 14): ``vector_env``, the batched N-world version (same numerics).
 """
 
 from __future__ import annotations

@@ -38,6 +38,8 @@ class ObsField:
     shape: tuple[int, ...]
     low: float
     high: float
+    columns: tuple[str, ...] = ()
+    """Names of the last axis's entries (a table field such as ``obstacles``), or empty."""
 
     @property
     def size(self) -> int:
@@ -53,6 +55,11 @@ class ObsLayout:
         self.shapes: dict[str, tuple[int, ...]] = {}
         start = 0
         for f in fields:
+            if f.columns and len(f.columns) != f.shape[-1]:
+                raise ValueError(
+                    f"observation field {f.name!r} has {f.shape[-1]} entries per row "
+                    f"but {len(f.columns)} names"
+                )
             self.slices[f.name] = slice(start, start + f.size)
             self.shapes[f.name] = f.shape
             start += f.size
@@ -64,6 +71,14 @@ class ObsLayout:
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(f.name for f in self.fields)
+
+    def columns(self, name: str) -> tuple[str, ...]:
+        """Entry names of table field ``name`` (e.g. ``OBSTACLE_FEATURES`` for ``obstacles``);
+        KeyError naming the field if the layout has no such table."""
+        for f in self.fields:
+            if f.name == name and f.columns:
+                return f.columns
+        raise KeyError(f"observation layout has no table field {name!r}")
 
     def unpack(self, obs: np.ndarray) -> dict[str, np.ndarray]:
         """Views of ``obs`` (shape (size,) or (batch, size)) by field name, in field shape."""
@@ -100,8 +115,15 @@ def drone_layout(
                 (k_obstacles, len(OBSTACLE_FEATURES)),
                 -max(diag, v_obs),
                 max(diag, v_obs),
+                OBSTACLE_FEATURES,
             ),
-            ObsField("teammates", (max(1, n_mates), len(DRONE_MATE_FEATURES)), -diag, diag),
+            ObsField(
+                "teammates",
+                (max(1, n_mates), len(DRONE_MATE_FEATURES)),
+                -diag,
+                diag,
+                DRONE_MATE_FEATURES,
+            ),
             ObsField("time_left_frac", (1,), 0.0, 1.0),
         )
     )
@@ -124,8 +146,15 @@ def rover_layout(k_obstacles: int, n_mates: int, diag: float, v_obs: float) -> O
                 (k_obstacles, len(OBSTACLE_FEATURES)),
                 -max(diag, v_obs),
                 max(diag, v_obs),
+                OBSTACLE_FEATURES,
             ),
-            ObsField("teammates", (max(1, n_mates), len(ROVER_MATE_FEATURES)), -diag, diag),
+            ObsField(
+                "teammates",
+                (max(1, n_mates), len(ROVER_MATE_FEATURES)),
+                -diag,
+                diag,
+                ROVER_MATE_FEATURES,
+            ),
             ObsField("time_left_frac", (1,), 0.0, 1.0),
         )
     )

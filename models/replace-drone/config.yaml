@@ -1,38 +1,47 @@
 algo: ppo
 mode: replace
 learner: drone_0
-suite: failure
-steps: 600000
+suite: paper-dynamic
+steps: 100000
 seed: 0
-out: runs/rep-drone
-checkpoint_every: 20000
+out: runs/imitate-drone4
+checkpoint_every: 50000
 torch_threads: 1
-progress_bar: false
-max_minutes: 55.0
+progress_bar: true
+max_minutes: null
 hyper:
-  n_steps: 1024
-  batch_size: 128
-  n_epochs: 10
-  gamma: 0.98
   policy_kwargs:
-    log_std_init: 0.0
+    net_arch:
+    - 256
+    - 256
+partners: {}
+init_from: null
+num_envs: 1
 env:
-  action_repeat: 8
+  action_repeat: 1
   reward: team
   time_limit_s: null
+  reward_weights: {}
+  history: 1
+  history_stride: 1
 residual:
   scale: 0.5
   include_base_action: true
+  features: full
+  zero_init: false
+  gate: false
+  gate_min_speed: 0.35
+  gate_max_distance: 2.0
 normalize:
   obs: true
   reward: true
   clip_obs: 10.0
 eval:
-  every: 20000
+  every: 50000
   episodes: 25
   seed: 1000
   time_limit_s: null
-expert_digest: 893e3c0b57c2
+expert_digest: e915b7e17a95
 versions:
   python: 3.11.7
   torch: 2.13.0+cpu

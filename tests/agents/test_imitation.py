@@ -94,10 +94,13 @@ def _clone_model(view, history: int, algo: str = "ppo", seed: int = 0):
 
 
 class CountingEnv(gym.Env):
-    """Observation ``[t, -t]`` after ``t`` steps; ends after 9 steps."""
+    """Observation ``[t, -t]`` after ``t`` steps; ends after ``length`` steps (9)."""
 
     observation_space = gym.spaces.Box(-100.0, 100.0, (2,), np.float32)
     action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def __init__(self, length: int = 9):
+        self.length = length
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -106,7 +109,7 @@ class CountingEnv(gym.Env):
 
     def step(self, action):
         self.t += 1
-        return self._obs(), 0.0, self.t >= 9, False, {}
+        return self._obs(), 0.0, self.t >= self.length, False, {}
 
     def _obs(self):
         return np.array([self.t, -self.t], np.float32)
@@ -143,10 +146,57 @@ def test_wrapper_above_action_repeat_stacks_like_the_loader():
     np.testing.assert_array_equal(online, offline[[0, 2, 4]])
 
 
+@pytest.mark.parametrize("k,stride", [(1, 1), (1, 3), (2, 1), (3, 4), (4, 2), (5, 7)])
+def test_the_pushed_history_is_the_loaders_stack_of_the_decisions(k, stride):
+    """``FrameHistory(k, stride)`` pushed one decision observation at a time gives the rows
+    of ``stack_episode(decisions, k, stride)``, across two episodes (a reset forgets)."""
+    rng = np.random.default_rng([k, stride])
+    history = FrameHistory(k, stride)
+    assert history.size == (k - 1) * stride + 1
+    for length in (40, 3):  # the second episode is shorter than the stack's span
+        decisions = rng.normal(size=(length, 5)).astype(np.float32)
+        history.reset()
+        online = np.stack([history.push(o) for o in decisions])
+        np.testing.assert_array_equal(online, stack_episode(decisions, k, stride))
+
+
+def test_a_strided_history_holds_frames_stride_decisions_apart():
+    """Stride 3, 3 frames: decision 7 sees decisions 1, 4, 7 (oldest first); decision 4 sees
+    0 (decision -2, clamped to the episode start), 1, 4; decision 0 sees 0 in every slot."""
+    history = FrameHistory(3, 3)
+    seen = [history.push(np.array([t, -t], np.float32)) for t in range(8)]
+    np.testing.assert_array_equal(seen[0], [0, 0, 0, 0, 0, 0])
+    np.testing.assert_array_equal(seen[4], [0, 0, 1, -1, 4, -4])
+    np.testing.assert_array_equal(seen[7], [1, -1, 4, -4, 7, -7])
+
+
+def test_strided_wrapper_above_action_repeat_stacks_like_the_loader():
+    """History 3 with stride 4 above ActionRepeat(2): frames 8 env steps apart, the loader's
+    ``stack_episode(raw, 3, stride=2 * 4)`` at the learner's decisions, over two episodes."""
+    env = HistoryObservation(ActionRepeat(CountingEnv(40), 2), 3, stride=4)
+    assert env.observation_space.shape == (6,)
+    raw = np.array([[t, -t] for t in range(41)], np.float32)
+    offline = stack_episode(raw, 3, stride=8)
+    for _ in range(2):
+        obs, _ = env.reset()
+        for t in range(0, 40, 2):
+            np.testing.assert_array_equal(obs, offline[t])
+            obs = env.step(np.zeros(1))[0]
+    np.testing.assert_array_equal(offline[20], [4, -4, 12, -12, 20, -20])
+
+
 @pytest.mark.parametrize("k", [0, -1, 1.5, True])
 def test_a_bad_history_length_is_refused(k):
     with pytest.raises(ValueError, match="history"):
         FrameHistory(k)
+
+
+@pytest.mark.parametrize("stride", [0, -2, 2.0, "2", True])
+def test_a_bad_history_stride_is_refused(stride):
+    with pytest.raises(ValueError, match="history_stride"):
+        FrameHistory(3, stride)
+    with pytest.raises(ValueError, match="history_stride"):
+        HistoryObservation(CountingEnv(), 3, stride)
 
 
 # --- behaviour cloning ----------------------------------------------------------------------
@@ -280,6 +330,26 @@ def test_rollout_decides_every_repeat_steps_on_stacked_frames():
     view.close()
     assert len(ro.pairs) == len(decided) == -(-ro.env_steps // 4)
     assert ro.pairs.observations.shape[1] == 3 * view.observation_space.shape[0]
+    np.testing.assert_array_equal(np.stack(decided), ro.pairs.observations)
+
+
+def test_rollout_stacks_decisions_a_history_stride_apart_like_the_loader():
+    """Repeat 2, history 3, stride 3: each decision's stack is the loader's row of the raw path
+    driven (frames 6 env steps apart), and what the learner was shown."""
+    view, expert = make_view("rover_0")
+    recording = RecordingView(view)
+    rng = np.random.default_rng(0)
+    decided = []
+
+    def learner(stacked):
+        decided.append(stacked)
+        return np.array([0.2, -0.5], np.float32)
+
+    ro = relabelled_rollout(recording, expert, learner, 3, 2, 0.0, rng, seed=0, history_stride=3)
+    view.close()
+    path = np.stack(recording.seen[: ro.env_steps])
+    assert len(ro.pairs) > 10
+    np.testing.assert_array_equal(ro.pairs.observations, stack_episode(path, 3, 6)[::2])
     np.testing.assert_array_equal(np.stack(decided), ro.pairs.observations)
 
 

@@ -49,6 +49,16 @@ def test_unknown_config_key_is_named(tmp_path):
         TrainConfig.from_dict({"env": {"repeat": 3}})
 
 
+def test_the_history_stride_defaults_to_consecutive_decisions():
+    """Absent: 1 (every config written before the key). With a single frame a stride changes
+    nothing and is allowed, in residual mode too; a residual frame stack stays refused."""
+    assert TrainConfig.from_dict({}).env.history_stride == 1
+    cfg = TrainConfig.from_dict({"mode": "residual", "env": {"history_stride": 3}})
+    assert (cfg.env.history, cfg.env.history_stride) == (1, 3)
+    with pytest.raises(ValueError, match="env.history > 1 is for replace mode"):
+        TrainConfig.from_dict({"mode": "residual", "env": {"history": 2, "history_stride": 3}})
+
+
 def test_hyperparameters_merge_over_the_algorithm_defaults():
     cfg = TrainConfig.from_dict(
         {"algo": "ppo", "hyper": {"n_steps": 64, "policy_kwargs": {"net_arch": [32]}}}
@@ -105,6 +115,10 @@ def test_resume_of_a_missing_run_is_refused(make, tmp_path, no_training, capsys)
         ("seed: -1\n", "seed"),
         ("max_minutes: .inf\n", "max_minutes"),
         ("env: {time_limit_s: '60'}\n", "env.time_limit_s"),
+        ("env: {history: 0}\n", "env.history must be"),
+        ("env: {history_stride: 0}\n", "env.history_stride must be"),
+        ("env: {history_stride: '2'}\n", "env.history_stride must be"),
+        ("env: {history_stride: 1.5}\n", "env.history_stride must be"),
         ("env: {reward_weights: {goal: .nan}}\n", "env.reward_weights.goal"),
         ("env: [1, 2]\n", "env: expected a mapping"),
         ("residual: {scale: '0.5'}\n", "residual.scale"),

@@ -20,7 +20,7 @@ def collected(request, tmp_path_factory):
     dataset_id = f"test/{learner.replace('_', '')}-smoke-v0"
     argv = ["--learner", learner, "--suite", "smoke", "--episodes", "2", "--seed", "5"]
     argv += ["--dataset-id", dataset_id, "--out", str(root), "--time-limit", str(TIME_LIMIT)]
-    assert main(argv + ["--history", "3"]) == 0
+    assert main(argv + ["--history", "3", "--history-stride", "5"]) == 0
     return root, dataset_id, learner
 
 
@@ -39,6 +39,7 @@ def test_dataset_loads_with_minari(collected, monkeypatch):
     view.close()
     info = dataset.storage.metadata["hetswarm"]
     assert (info["learner"], info["suite"], info["history"]) == (learner, "smoke", 3)
+    assert info["history_stride"] == 5
     for ep in dataset.iterate_episodes():
         assert len(ep.observations) == len(ep.actions) + 1 == len(ep.infos["t"])
         assert np.all(np.abs(ep.actions) <= 1.0)
@@ -85,6 +86,19 @@ def test_loader_stacks_frames_a_stride_apart(collected):
     np.testing.assert_array_equal(demos.actions[: len(first.actions)], first.actions)
 
 
+def test_loader_spaces_frames_by_the_action_repeat_times_the_history_stride(collected):
+    root, dataset_id, _ = collected
+    demos, _ = load_demonstrations(dataset_id, root, history=3, stride=2, history_stride=3)
+    first = minari.MinariDataset(root / dataset_id / "data")[0]
+    t = 14  # frames 2, 8, 14 (6 env steps apart); row 7: 0 (clamped), 1, 7
+    want = np.concatenate([first.observations[i] for i in (2, 8, 14)])
+    np.testing.assert_array_equal(demos.observations[t], want)
+    want = np.concatenate([first.observations[i] for i in (0, 1, 7)])
+    np.testing.assert_array_equal(demos.observations[7], want)
+    with pytest.raises(ValueError, match="history_stride"):
+        load_demonstrations(dataset_id, root, history=3, history_stride=0)
+
+
 def test_an_existing_dataset_is_not_overwritten(collected, capsys):
     root, dataset_id, learner = collected
     before = sorted(p.stat().st_mtime_ns for p in (root / dataset_id).rglob("*") if p.is_file())
@@ -101,6 +115,7 @@ def test_an_existing_dataset_is_not_overwritten(collected, capsys):
         (["--dataset-id", "no-namespace-v0"], "namespace/name-v<N>"),
         (["--dataset-id", "ns/name"], "namespace/name-v<N>"),
         (["--dataset-id", "ns/x-v0", "--history", "0"], "--history"),
+        (["--dataset-id", "ns/x-v0", "--history-stride", "0"], "--history-stride"),
         (["--dataset-id", "ns/x-v0", "--episodes", "0"], "--episodes"),
     ],
 )

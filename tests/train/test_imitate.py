@@ -15,15 +15,17 @@ import yaml
 import hetswarm_marl
 from agents.expert import make_expert_team
 from agents.imitation.bc import predict_actions
-from agents.imitation.history import FrameHistory
-from agents.sb3 import load_policy, read_stats, read_weights
+from agents.imitation.history import FrameHistory, stack_episode
+from agents.sb3 import algo_class, config_history_stride, load_policy, read_stats, read_weights
 from hetswarm_marl.scenarios.suites import get_suite
+from hetswarm_marl.wrappers import SingleAgentEnv
+from train.callbacks import save_model
 from train.cli import main as train_main
 from train.collect import main as collect_main
 from train.config import TrainConfig, load_yaml, merge
-from train.envs import make_vec_env
+from train.envs import make_parallel_env, make_single_env, make_vec_env
 from train.imitate import main as imitate_main
-from train.rundir import RunPlan
+from train.rundir import RunPlan, write_config
 from train.runner import build_model
 
 DATASET = "test/rover-smoke-v0"
@@ -34,7 +36,7 @@ def datasets(tmp_path_factory):
     root = tmp_path_factory.mktemp("datasets")
     argv = ["--learner", "rover_0", "--suite", "smoke", "--episodes", "2"]
     argv += ["--dataset-id", DATASET, "--out", str(root), "--time-limit", "2", "--history", "2"]
-    assert collect_main(argv) == 0
+    assert collect_main(argv + ["--history-stride", "2"]) == 0
     return root
 
 
@@ -46,7 +48,8 @@ def imitate(datasets, out, *extra: str) -> int:
 
 @pytest.fixture(scope="module")
 def clone(datasets, tmp_path_factory):
-    """BC + one DAgger round, 2-frame history, action repeat 2."""
+    """BC + one DAgger round, 2-frame history 2 decisions apart (the dataset's suggestion),
+    action repeat 2."""
     out = tmp_path_factory.mktemp("clone") / "bc-rover"
     assert imitate(datasets, out, "--rounds", "1", "--action-repeat", "2") == 0
     return out
@@ -67,6 +70,8 @@ def test_imitate_writes_loadable_stage_folders(clone):
     assert round1["aggregated"] == bc["samples"] + round1["relabelled"]
     cfg = yaml.safe_load((clone / "config.yaml").read_text())
     assert (cfg["mode"], cfg["learner"], cfg["env"]["history"]) == ("replace", "rover_0", 2)
+    assert cfg["env"]["history_stride"] == 2
+    assert json.loads((clone / "imitation.json").read_text())["plan"]["history_stride"] == 2
     final = read_weights("ppo", clone / "model.zip")
     last = read_weights("ppo", clone / "dagger-1" / "model.zip")
     first = read_weights("ppo", clone / "bc" / "model.zip")
@@ -75,17 +80,17 @@ def test_imitate_writes_loadable_stage_folders(clone):
     env, _ = _short_episode_env()
     for folder in (clone, clone / "bc", clone / "dagger-1"):
         policy = load_policy(folder, env, "rover_0")
-        assert policy.history.k == 2 and policy.repeat == 2
+        assert (policy.history.k, policy.history.stride, policy.repeat) == (2, 2, 2)
 
 
 def test_loaded_clone_acts_in_the_env_on_its_frame_stack(clone):
-    """The loaded policy decides every 2 steps on its last 2 decision observations: the
-    same actions as the network on frames stacked by hand."""
+    """The loaded policy decides every 2 steps on 2 decision observations 2 decisions apart:
+    the same actions as the network on frames stacked by hand."""
     env, spec = _short_episode_env()
     policy = load_policy(clone, env, "rover_0")
     team = make_expert_team(env)
     stats = read_stats(clone / "vecnormalize.npz")
-    history, held = FrameHistory(2), None
+    history, held = FrameHistory(2, 2), None
     obs, _ = env.reset(seed=0, options={"scenario": spec})
     policy.reset()
     steps = 0
@@ -110,6 +115,8 @@ def test_imitate_refuses_an_existing_folder_and_a_wrong_learner(datasets, clone,
     assert "records rover_0" in capsys.readouterr().err
     assert imitate(datasets, other, "--dataset", "test/none-v0") == 2
     assert "no Minari dataset" in capsys.readouterr().err
+    assert imitate(datasets, other, "--history-stride", "0") == 2
+    assert "--history-stride must be an integer >= 1" in capsys.readouterr().err
     assert not other.exists()
 
 
@@ -118,7 +125,8 @@ def test_imitate_refuses_an_existing_folder_and_a_wrong_learner(datasets, clone,
 
 @pytest.fixture(scope="module")
 def flat_clone(datasets, tmp_path_factory):
-    """A BC-only clone without a frame stack (history 1), action repeat 2 as smoke.yaml."""
+    """A BC-only clone without a frame stack (history 1; the dataset's stride 2 is recorded
+    and changes nothing), action repeat 2 as smoke.yaml."""
     out = tmp_path_factory.mktemp("flat") / "bc-flat"
     assert imitate(datasets, out, "--rounds", "0", "--history", "1", "--action-repeat", "2") == 0
     return out
@@ -167,6 +175,7 @@ def test_a_config_with_init_from_trains_and_records_it(flat_clone, tmp_path):
     "folder,over,message",
     [
         ("clone", {}, "env.history: 2"),  # the run has no frame stack
+        ("clone", {"env": {"history": 2}}, "env.history_stride: 2"),  # consecutive frames
         ("flat_clone", {"algo": "sac", "hyper": {"learning_starts": 8}}, "algo: 'ppo'"),
         ("flat_clone", {"env": {"action_repeat": 3}}, "env.action_repeat: 2"),
         ("flat_clone", {"learner": "drone_0"}, "learner: 'rover_0'"),
@@ -199,9 +208,10 @@ def test_a_folder_whose_history_does_not_fit_is_refused(clone, tmp_path, history
 
 
 def test_a_frame_stacked_clone_fine_tunes_and_loads_with_its_history(clone, tmp_path):
-    """A clone with a 2-frame history fine-tunes in a run with ``env.history: 2``: the training
+    """A clone with a 2-frame history (stride 2) fine-tunes in a run with ``env.history: 2``,
+    ``env.history_stride: 2``: the training
     env stacks the same frames, the run starts at the clone's behaviour and loads with it."""
-    over = {"env": {"action_repeat": 2, "history": 2, "time_limit_s": 1.0}}
+    over = {"env": {"action_repeat": 2, "history": 2, "history_stride": 2, "time_limit_s": 1.0}}
     cfg = finetune_config(tmp_path / "ft", clone, **over)
     venv = make_vec_env(cfg)
     env, _ = _short_episode_env()
@@ -213,3 +223,89 @@ def test_a_frame_stacked_clone_fine_tunes_and_loads_with_its_history(clone, tmp_
     mine = model.predict(cloned.normalize(frames)[None], deterministic=True)[0][0]
     np.testing.assert_allclose(np.clip(mine, -1, 1), cloned.decide(frames), atol=1e-6)
     venv.close()
+
+
+@pytest.mark.parametrize("stride,message", [(0, "env.history_stride must be"), ("2", "env.hi")])
+def test_a_folder_whose_history_stride_is_bad_is_refused(clone, tmp_path, stride, message):
+    folder = tmp_path / "edited"
+    shutil.copytree(clone, folder)
+    cfg = yaml.safe_load((folder / "config.yaml").read_text())
+    cfg["env"]["history_stride"] = stride
+    (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
+    env, _ = _short_episode_env()
+    with pytest.raises(ValueError, match=message):
+        load_policy(folder, env, "rover_0")
+
+
+def test_a_folder_without_a_history_stride_loads_with_consecutive_frames(clone, tmp_path):
+    """Model folders written before ``env.history_stride`` existed: stride 1, as they trained."""
+    folder = tmp_path / "older"
+    shutil.copytree(clone, folder)
+    cfg = yaml.safe_load((folder / "config.yaml").read_text())
+    del cfg["env"]["history_stride"]
+    (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
+    assert config_history_stride(cfg) == 1 and config_history_stride({}) == 1
+    env, _ = _short_episode_env()
+    policy = load_policy(folder, env, "rover_0")
+    assert (policy.history.k, policy.history.stride, policy.repeat) == (2, 1, 2)
+
+
+def test_training_view_and_deployed_policy_stack_the_same_frames(tmp_path):
+    """Action repeat 2, history 3, stride 4: over an episode, the training view (what
+    ``train.envs`` builds) shows the learner the stacked vectors that the deployed
+    ``SB3Policy`` of the saved run decides on when fed the same raw observations, and both
+    are the loader's rows of the raw frames (``stack_episode`` with stride 2 * 4 env steps)."""
+    over = {"env": {"action_repeat": 2, "history": 3, "history_stride": 4, "time_limit_s": 1.0}}
+    out = tmp_path / "run"
+    raw = merge(load_yaml("train/configs/smoke.yaml"), {"out": str(out), "mode": "replace"})
+    cfg = TrainConfig.from_dict(merge(raw, {"learner": "rover_0", **over}))
+    venv = make_vec_env(cfg)
+    model = algo_class("ppo")("MlpPolicy", venv, seed=1, device="cpu", **cfg.hyperparameters())
+    write_config(out, cfg, {})
+    save_model(model, out / "model.zip", venv, out / "vecnormalize.npz")
+    venv.close()
+    assert yaml.safe_load((out / "config.yaml").read_text())["env"]["history_stride"] == 4
+
+    view = make_single_env(cfg, monitor=False)
+    inner = view.env.env
+    assert isinstance(inner, SingleAgentEnv)
+    frames: list[np.ndarray] = []
+    inner_reset, inner_step = inner.reset, inner.step
+
+    def reset(**kwargs):
+        obs, info = inner_reset(**kwargs)
+        frames.append(obs)
+        return obs, info
+
+    def step(action):
+        result = inner_step(action)
+        frames.append(result[0])
+        return result
+
+    inner.reset, inner.step = reset, step
+    rng = np.random.default_rng(0)
+    obs, _ = view.reset(seed=4)
+    trained, done = [], False
+    while not done:
+        trained.append(obs)
+        action = rng.uniform(-1, 1, view.action_space.shape).astype(np.float32)
+        obs, _, terminated, truncated, _ = view.step(action)
+        done = terminated or truncated
+    view.close()
+    assert len(trained) > 12  # well past the stack's span of 8 decisions
+
+    policy = load_policy(out, make_parallel_env(cfg), "rover_0")
+    deployed = []
+    decide = policy.decide
+
+    def seen(observation, deterministic=True):
+        deployed.append(np.array(observation))
+        return decide(observation, deterministic)
+
+    policy.decide = seen
+    policy.reset()
+    for frame in frames[:-1]:  # the observations an action was taken on
+        policy.predict(frame)
+    np.testing.assert_array_equal(np.stack(deployed), np.stack(trained))
+    offline = stack_episode(np.stack(frames[:-1]), 3, stride=8)[::2]
+    np.testing.assert_array_equal(offline, np.stack(trained))

@@ -23,12 +23,22 @@ from agents.residual import ResidualPolicy
 from agents.sb3 import load_policy, read_config
 
 ROOT = Path(__file__).parents[2]
-MODELS = sorted(p for p in (ROOT / "models").iterdir() if p.is_dir())
+MODELS = sorted(c.parent for c in (ROOT / "models").rglob("config.yaml"))
+"""Every model folder, nested ones too (``models/team-residual/drone_0``)."""
+IDS = [".".join(p.relative_to(ROOT / "models").parts) for p in MODELS]
 REFERENCE = ROOT / "tests" / "data" / "shipped_models.npz"
+
+
+def key(path: Path) -> str:
+    """The model's name in the reference (``tools/convert_models.py``'s ``model_key``)."""
+    return ".".join(path.relative_to(ROOT / "models").parts)
 
 
 def test_models_are_shipped():
     assert MODELS, "models/ holds no model directory"
+    names = set(IDS)
+    assert {"team-residual.drone_0", "team-residual.rover_0", "replace-drone"} <= names
+    assert "replace-rover" in names
 
 
 def reference(name: str) -> dict[str, np.ndarray]:
@@ -59,9 +69,12 @@ class RecordedAction:
         return None
 
 
-@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+@pytest.mark.parametrize("path", MODELS, ids=IDS)
 def test_shipped_model_loads_and_acts(path):
-    assert (path / "README.md").is_file(), "each model documents the command that made it"
+    documented = path / "README.md"
+    if not documented.is_file():  # a part of a team model: the team's README documents it
+        documented = path.parent / "README.md"
+    assert documented.is_file(), "each model documents the command that made it"
     agent = read_config(path / "config.yaml")["learner"]
     env = hetswarm_marl.parallel_env(scenario="failure")
     policy = load_policy(path, env, agent)
@@ -80,7 +93,7 @@ def test_shipped_model_loads_and_acts(path):
     env.close()
 
 
-@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+@pytest.mark.parametrize("path", MODELS, ids=IDS)
 def test_shipped_model_loads_without_unpickling(path, monkeypatch):
     class Unpickled(Exception):
         pass
@@ -91,22 +104,22 @@ def test_shipped_model_loads_without_unpickling(path, monkeypatch):
     for module, name in ((pickle, "load"), (pickle, "loads"), (cloudpickle, "loads")):
         monkeypatch.setattr(module, name, refuse)
     policy = load(path)
-    obs = reference(path.name)["raw_obs"][0]
+    obs = reference(key(path))["raw_obs"][0]
     assert np.all(np.isfinite(policy.predict(obs)[0]))
 
 
-@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+@pytest.mark.parametrize("path", MODELS, ids=IDS)
 def test_shipped_network_acts_as_sb3s_own_loader(path):
-    ref = reference(path.name)
+    ref = reference(key(path))
     policy = load(path)
     net = policy.residual if isinstance(policy, ResidualPolicy) else policy
     got = np.stack([net.decide(obs) for obs in ref["learner_obs"]])
     np.testing.assert_allclose(got, ref["net_action"], rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+@pytest.mark.parametrize("path", MODELS, ids=IDS)
 def test_shipped_policy_acts_as_recorded_with_the_gate_open_and_closed(path):
-    ref = reference(path.name)
+    ref = reference(key(path))
     is_open = ref["gate_open"]
     assert is_open.sum() >= 4 and (~is_open).sum() >= 2, "the reference must cover both"
     policy = load(path)
@@ -126,7 +139,7 @@ def test_shipped_policy_acts_as_recorded_with_the_gate_open_and_closed(path):
         assert np.all(correction[~is_open] == 0), "a closed gate leaves the expert's action"
 
 
-@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+@pytest.mark.parametrize("path", MODELS, ids=IDS)
 def test_shipped_model_without_its_statistics_is_refused(path, tmp_path):
     folder = tmp_path / path.name
     shutil.copytree(path, folder)

@@ -1,0 +1,19 @@
+"""Expert policies for batches of observations (one row per world of a vector env).
+
+- ``BatchedDronePolicy``: the drone APF expert vectorised over rows (per-row escape state),
+  bit-identical to ``ExpertDronePolicy`` row by row.
+- ``BatchedRoverPolicy``: one scalar ``ExpertRoverPolicy`` per row behind the same interface
+  (not vectorised: the rover expert's state and branching are per episode); ``PerRowPolicy``
+  does the same for any scalar policies (e.g. trained partners).
+- ``make_batched_expert_team(env, batch_size, profile, overrides)``.
+
+``predict(obs (B, n), state=None, episode_start=(B,) bool, rows=None) -> (actions (B, m),
+state)`` (``rows``: an index array, ``obs`` then holds those rows only); ``reset(rows=None)``.
+"""
+
+from agents.batched.drone import BatchedDronePolicy
+from agents.batched.rover import BatchedRoverPolicy
+from agents.batched.rows import PerRowPolicy
+from agents.batched.team import make_batched_expert_team
+
+__all__ = ["BatchedDronePolicy", "BatchedRoverPolicy", "PerRowPolicy", "make_batched_expert_team"]

@@ -1,0 +1,288 @@
+"""Vector env benchmark: prints a Markdown table (run: python tools/bench_vector.py [--rounds R]).
+
+Everything is measured in one run and the blocks are interleaved round by round (bare physics,
+single env, vector env at each N), so a shared, noisy machine slows them alike; each figure is
+the median over rounds and only ratios of the same run are compared:
+- world-steps/s of ``vector_env`` for N = 1, 4, 16, 64 (random actions, default dynamic family)
+  and the single env's steps/s;
+- cost per world-step against 5 bare ``stepSimulation`` calls of one world (the single env's,
+  as ``tools/bench_env.py`` measures it), and the bare physics of the N worlds stepped in turn
+  (many worlds no longer fit the CPU caches, which slows the physics itself);
+- memory per world: RSS growth of building and stepping the N = 64 env, divided by 64;
+- the batched experts' predict cost per row at B = 16 (and the scalar experts' per call);
+- PPO training fps (SB3 timesteps per second, collection and updates) with 16 batched worlds
+  against one env, on the same training config (``--no-ppo`` skips it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # ``train`` is a program package of the repository root
+    sys.path.insert(0, str(ROOT))
+
+import hetswarm_marl  # noqa: E402
+
+SIZES = (1, 4, 16, 64)
+GOALS = {"speedup16": 2.0, "ratio": 1.5, "ppo": 2.0, "mb": 45.0, "expert_us": 5.0}
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def _actions(env, rng: np.random.Generator, n: int | None) -> list[dict[str, np.ndarray]]:
+    def one(a):
+        space = env.single_action_space(a) if n else env.action_space(a)
+        shape = (n, *space.shape) if n else space.shape
+        return rng.uniform(-1, 1, shape).astype(np.float32)
+
+    return [{a: one(a) for a in env.possible_agents} for _ in range(32)]
+
+
+def _timed(fn: Callable[[], int]) -> float:
+    """Seconds per unit of work of ``fn`` (which returns the units it did)."""
+    t0 = time.perf_counter()
+    units = fn()
+    return (time.perf_counter() - t0) / units
+
+
+class Blocks:
+    """The interleaved measurements: one block of each per round."""
+
+    def __init__(self, sizes: tuple[int, ...], seconds: float):
+        rng = np.random.default_rng(0)
+        self.single = hetswarm_marl.parallel_env()
+        self.single.reset(seed=0)
+        self.single_pool = _actions(self.single, rng, None)
+        self.vecs = {n: hetswarm_marl.vector_env(num_envs=n) for n in sizes}
+        self.pools = {}
+        for n, v in self.vecs.items():
+            v.reset(seed=100 * n)
+            self.pools[n] = _actions(v, rng, n)
+        self.seconds = seconds
+
+    def bare(self) -> int:
+        """5 bare substeps of the single env's world (freshly reset), per unit."""
+        from hetswarm_marl.sim.bullet import p
+
+        self.single.reset(seed=0)
+        c = self.single.world.client
+        k = 200
+        for _ in range(5 * k):
+            p.stepSimulation(physicsClientId=c)
+        return k
+
+    def single_env(self) -> int:
+        env, pool = self.single, self.single_pool
+        env.reset(seed=1)
+        k = max(20, int(self.seconds / 350e-6))
+        for i in range(k):
+            if not env.agents:
+                env.reset()
+            env.step(pool[i % len(pool)])
+        return k
+
+    def vector(self, n: int) -> int:
+        v, pool = self.vecs[n], self.pools[n]
+        k = max(3, int(self.seconds / (n * 200e-6)))
+        for i in range(k):
+            v.step(pool[i % len(pool)])
+        return k * n
+
+    def bare_worlds(self, n: int) -> int:
+        """5 bare substeps of each of the N worlds in turn, per world (cache effects); the
+        worlds' physics state is saved before and restored after, so the vector env goes on
+        as if untouched."""
+        from hetswarm_marl.sim.bullet import p
+
+        clients = [e.world.client for e in self.vecs[n].envs]
+        saved = [(c, p.saveState(physicsClientId=c)) for c in clients]
+        k = max(1, int(self.seconds / (n * 150e-6)))
+        t0 = time.perf_counter()
+        for _ in range(k):
+            for c in clients:
+                for _ in range(5):
+                    p.stepSimulation(physicsClientId=c)
+        elapsed = time.perf_counter() - t0
+        for c, state in saved:
+            p.restoreState(stateId=state, physicsClientId=c)
+            p.removeState(state, physicsClientId=c)
+        return elapsed / (k * n)
+
+    def close(self) -> None:
+        self.single.close()
+        for v in self.vecs.values():
+            v.close()
+
+
+def bench_steps(sizes: tuple[int, ...], rounds: int, seconds: float) -> dict[str, float]:
+    """Median seconds per (world-)step of each block over ``rounds`` interleaved rounds."""
+    blocks = Blocks(sizes, seconds)
+    samples: dict[str, list[float]] = {"bare": [], "single": []}
+    samples |= {f"{kind}{n}": [] for n in sizes for kind in ("vec", "bare")}
+    try:
+        for n in sizes:  # warm-up: first steps fill caches and body pools
+            blocks.vector(n)
+        for _ in range(rounds):
+            samples["bare"].append(_timed(blocks.bare))
+            samples["single"].append(_timed(blocks.single_env))
+            for n in sizes:
+                samples[f"vec{n}"].append(_timed(lambda n=n: blocks.vector(n)))
+                samples[f"bare{n}"].append(blocks.bare_worlds(n))
+    finally:
+        blocks.close()
+    return {k: statistics.median(v) for k, v in samples.items()}
+
+
+def bench_memory(n: int = 64) -> float:
+    """RSS growth per world of a vector env of ``n`` worlds (built, reset, stepped)."""
+    before = _rss_mb()
+    v = hetswarm_marl.vector_env(num_envs=n)
+    v.reset(seed=0)
+    zero = {a: np.zeros((n, *v.single_action_space(a).shape)) for a in v.possible_agents}
+    for _ in range(3):
+        v.step(zero)
+    per_world = (_rss_mb() - before) / n
+    v.close()
+    return per_world
+
+
+def bench_experts(batch: int = 16, calls: int = 500) -> dict[str, tuple[float, float]]:
+    """Per agent: (batched us per row at ``batch``, scalar us per call) on real observations."""
+    from agents.batched import make_batched_expert_team
+    from agents.expert import make_expert_team
+
+    v = hetswarm_marl.vector_env(num_envs=batch, scenario="paper-dynamic-dense")
+    obs, _ = v.reset(seed=0)
+    team = make_batched_expert_team(v.envs[0], batch)
+    for _ in range(40):  # real, mid-episode observations
+        obs = v.step({a: team[a].predict(obs[a])[0] for a in v.possible_agents})[0]
+    scalar = make_expert_team(v.envs[0])
+    out = {}
+    for a in v.possible_agents:
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            team[a].predict(obs[a])
+        t_batched = (time.perf_counter() - t0) / calls
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            scalar[a].predict(obs[a][0])
+        t_scalar = (time.perf_counter() - t0) / calls
+        out[a] = (1e6 * t_batched / batch, 1e6 * t_scalar)
+    v.close()
+    return out
+
+
+def bench_ppo(num_envs: int, timesteps: int, tmp: str) -> float:
+    """SB3 PPO fps (timesteps / wall s, collection and updates) on the training stack."""
+    import torch
+    from stable_baselines3.common.logger import configure
+
+    from train.config import TrainConfig
+    from train.envs import make_vec_env
+    from train.rundir import RunPlan
+    from train.runner import build_model
+
+    torch.set_num_threads(1)
+    rollout = 1024
+    cfg = TrainConfig.from_dict(
+        {
+            "mode": "replace",
+            "learner": "rover_0",
+            "num_envs": num_envs,
+            "out": tmp,
+            "hyper": {"n_steps": rollout // num_envs, "batch_size": 256, "n_epochs": 5},
+        }
+    )
+    venv = make_vec_env(cfg)
+    model = build_model(RunPlan(cfg.out, cfg, None), venv)
+    model.set_logger(configure(os.path.join(tmp, "logs"), []))  # no SB3-* folders in /tmp
+    t0 = time.perf_counter()
+    model.learn(timesteps)
+    fps = timesteps / (time.perf_counter() - t0)
+    venv.close()
+    return fps
+
+
+def rows(steps, mem, experts, ppo) -> list[tuple[str, str, str]]:
+    bare = steps["bare"]
+    single = 1.0 / steps["single"]
+    out = [
+        ("bare stepSimulation x5, one world (us)", f"{1e6 * bare:.0f}", ""),
+        ("single env: steps/s", f"{single:.0f}", ""),
+        ("single env: cost per step / bare", f"{steps['single'] / bare:.2f}x", ""),
+    ]
+    for n in SIZES:
+        if f"vec{n}" not in steps:
+            continue
+        per = steps[f"vec{n}"]
+        speed = (1.0 / per) / single
+        goal_s = f">= {GOALS['speedup16']}x" if n == 16 else ""
+        goal_r = f"<= {GOALS['ratio']}x" if n == 16 else ""
+        out.append(
+            (f"vector N={n}: world-steps/s", f"{1.0 / per:.0f} ({speed:.2f}x single)", goal_s)
+        )
+        out.append((f"vector N={n}: cost per world-step / bare", f"{per / bare:.2f}x", goal_r))
+        cycled = steps[f"bare{n}"]
+        out.append(
+            (
+                f"vector N={n}: bare x5 over its N worlds in turn (us per world)",
+                f"{1e6 * cycled:.0f} ({cycled / bare:.2f}x one world)",
+                "",
+            )
+        )
+    out.append(("memory per world (MB RSS, N=64)", f"{mem:.1f}", f"<= {GOALS['mb']:.0f}"))
+    for agent, (batched, scalar) in experts.items():
+        goal = f"<= {GOALS['expert_us']:.0f}" if agent.startswith("drone") else ""
+        label = "vectorised" if agent.startswith("drone") else "per-row loop"
+        out.append((f"batched expert {agent} ({label}), B=16 (us per row)", f"{batched:.1f}", goal))
+        out.append((f"scalar expert {agent} (us per call)", f"{scalar:.1f}", ""))
+    if ppo:
+        one, many = ppo
+        out.append(("PPO fps, single env (num_envs 1)", f"{one:.0f}", ""))
+        out.append(
+            ("PPO fps, 16 batched worlds", f"{many:.0f} ({many / one:.2f}x)", f">= {GOALS['ppo']}x")
+        )
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=7, help="interleaved rounds (median)")
+    parser.add_argument("--seconds", type=float, default=0.25, help="seconds per block")
+    parser.add_argument("--no-ppo", action="store_true", help="skip the PPO fps comparison")
+    parser.add_argument("--ppo-steps", type=int, default=2048, help="PPO timesteps per run")
+    args = parser.parse_args()
+    mem = bench_memory()  # first, in a fresh process
+    steps = bench_steps(SIZES, args.rounds, args.seconds)
+    experts = bench_experts()
+    ppo = None
+    if not args.no_ppo:
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="bench-vector-") as tmp:
+            one = bench_ppo(1, args.ppo_steps, os.path.join(tmp, "one"))
+            many = bench_ppo(16, args.ppo_steps, os.path.join(tmp, "many"))
+        ppo = (one, many)
+    print(f"load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
+    print("| measure | value | goal |\n|---|---|---|")
+    for name, value, goal in rows(steps, mem, experts, ppo):
+        print(f"| {name} | {value} | {goal} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,73 @@
+"""The batched training env (``num_envs`` > 1): N worlds of one ``hetswarm_marl.vector_env``.
+
+Order: vector env -> ``SingleAgentVecEnv`` (partners: batched experts, or per-world copies of
+trained partners; residual mode: ``ResidualVecAdapter`` over the learner's batched expert;
+``env.action_repeat``) -> ``VecMonitor`` (episode returns, lengths, ``is_success``) ->
+VecNormalize (in ``train.envs.make_vec_env``). Each world is the env that ``num_envs`` 1
+builds (same layouts from the suite, same reward, same wrappers' rules); world ``i`` is
+seeded ``seed + i``, as SB3 seeds a ``DummyVecEnv``.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import hetswarm_marl
+from agents.batched import PerRowPolicy, make_batched_expert_team
+from agents.residual import ResidualVecAdapter
+from hetswarm_marl.wrappers.vec_single_agent import SingleAgentVecEnv
+from train.config import TrainConfig
+from train.envs import SuiteSampler, make_team
+
+log = logging.getLogger(__name__)
+
+
+def make_vector_env(cfg: TrainConfig) -> Any:
+    """The raw vector env (``train.envs.make_parallel_env``'s arguments, ``num_envs`` worlds)."""
+    kwargs: dict[str, Any] = {"scenario": "failure"}
+    if cfg.env.reward_weights:
+        kwargs["reward"] = cfg.env.reward_config()
+    return hetswarm_marl.vector_env(num_envs=cfg.num_envs, **kwargs)
+
+
+def batched_team(cfg: TrainConfig, venv: Any) -> dict[str, Any]:
+    """One batched policy per agent: the batched expert (the learner's entry is its expert,
+    the base of a residual), or per-world copies of a trained partner from ``cfg.partners``."""
+    n, world = venv.num_envs, venv.envs[0]
+    team: dict[str, Any] = make_batched_expert_team(world, n)
+    for agent in cfg.partners:
+        copies = [make_team(cfg, world)[agent] for _ in range(n)]
+        dim = int(world.action_space(agent).shape[0])
+        team[agent] = PerRowPolicy(copies, dim, world.obs_layout(agent).size)
+    return team
+
+
+def make_batched_vec_env(cfg: TrainConfig) -> Any:
+    """``SingleAgentVecEnv`` + ``VecMonitor`` over ``cfg.num_envs`` worlds (see the module)."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    venv = make_vector_env(cfg)
+    team = batched_team(cfg, venv)
+    partners = {a: p for a, p in team.items() if a != cfg.learner}
+    adapter = None
+    if cfg.mode == "residual":
+        adapter = ResidualVecAdapter(
+            team[cfg.learner],
+            cfg.num_envs,
+            venv.single_observation_space(cfg.learner),
+            venv.single_action_space(cfg.learner),
+            cfg.residual.scale,
+            cfg.residual.include_base_action,
+        )
+    vec = SingleAgentVecEnv(
+        venv,
+        cfg.learner,
+        partners,
+        cfg.env.reward,
+        SuiteSampler(cfg.suite, cfg.env.time_limit_s),
+        cfg.env.action_repeat,
+        adapter,
+    )
+    log.info("training on %d batched worlds", cfg.num_envs)
+    return VecMonitor(vec, info_keywords=("is_success",))
