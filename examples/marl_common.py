@@ -22,3 +22,12 @@ def make_parallel_env(
     if time_limit_s is not None:
         scenario = family_config(scenario, time_limit_s=time_limit_s)
     return hetswarm_marl.parallel_env(scenario=scenario, **kwargs)
+
+
+def make_vector_env(
+    num_envs: int, scenario: str = "dynamic", time_limit_s: float | None = None, **kwargs: Any
+) -> hetswarm_marl.HetSwarmVectorEnv:
+    """``num_envs`` batched worlds of ``make_parallel_env``'s env (``hetswarm_marl.vector_env``)."""
+    if time_limit_s is not None:
+        scenario = family_config(scenario, time_limit_s=time_limit_s)
+    return hetswarm_marl.vector_env(num_envs=num_envs, scenario=scenario, **kwargs)

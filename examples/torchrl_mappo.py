@@ -1,4 +1,4 @@
-"""TorchRL: hetswarm_v0 through ``PettingZooWrapper``, heterogeneous groups, multi-agent PPO.
+"""TorchRL: hetswarm_v0 as a batched TorchRL env, heterogeneous groups, multi-agent PPO.
 
 TorchRL groups agents by name, so the drones form a group ``drone`` (observation 81, action 3
 with one drone) and the rovers a group ``rover`` (observation 86, action 2); each group has its
@@ -7,12 +7,20 @@ on the env's global ``state`` (MAPPO), with ``--ippo`` one on each agent's obser
 script checks the specs (``check_env_specs``), collects ``--frames`` frames in batches of
 ``--frames-per-batch`` and runs PPO epochs on each batch (GAE per group, group rewards).
 
-The raw env goes straight into ``PettingZooWrapper``: its infos are numbers with fixed keys, so
-they become ``(group, "info", key)`` entries (``termination_reason`` and ``collided_with`` are
-codes: ``hetswarm_marl.termination_reason_name`` decodes them).
+Two ways in, with the same groups, keys and specs:
+- default: ``--num-envs N`` (4) batched worlds, ``hetswarm_marl.vector_env`` behind our
+  ``HetSwarmTorchRLEnv`` (an ``EnvBase`` with ``batch_size=[N]``); an ended world restarts on
+  its own and the collector sees its last step under ``"next"``;
+- ``--pettingzoo``: one world, the raw ParallelEnv straight into TorchRL's own
+  ``PettingZooWrapper`` (``return_state=True``).
+The env's infos are numbers with fixed keys, so they become ``(group, "info", key)`` entries
+(``termination_reason`` and ``collided_with`` are codes:
+``hetswarm_marl.termination_reason_name`` decodes them). ``--frames-per-batch`` counts frames
+over all worlds (a multiple of ``--num-envs``).
 
     .venv/bin/python examples/torchrl_mappo.py --frames 256 --frames-per-batch 128
-    .venv/bin/python examples/torchrl_mappo.py --frames 2_000_000 --time-limit 60  # a real run
+    .venv/bin/python examples/torchrl_mappo.py --frames 2_000_000 --frames-per-batch 6400 \
+        --num-envs 16 --time-limit 60  # a real run
 """
 
 from __future__ import annotations
@@ -38,14 +46,30 @@ try:  # torchrl >= 0.12
 except ImportError:  # pragma: no cover - older torchrl
     from torchrl.collectors import SyncDataCollector as Collector
 
-from marl_common import make_parallel_env
+from marl_common import make_parallel_env, make_vector_env
+
+from hetswarm_marl.envs.vector.torchrl_env import HetSwarmTorchRLEnv
 
 
 def make_env(scenario: str = "dynamic", time_limit_s: float | None = 2.0, seed: int = 0, **kw):
-    """hetswarm_v0 as a TorchRL env: one group per agent type, the global state as ``state``."""
+    """One world through ``PettingZooWrapper``: a group per agent type, the state as ``state``."""
     base = make_parallel_env(scenario, time_limit_s, **kw)
     # parallel env: the wrapper resets the whole team when any agent is done (done_on_any)
     return PettingZooWrapper(env=base, return_state=True, seed=seed)
+
+
+def make_batched_env(
+    num_envs: int,
+    scenario: str = "dynamic",
+    time_limit_s: float | None = 2.0,
+    seed: int = 0,
+    **kw,
+) -> HetSwarmTorchRLEnv:
+    """``num_envs`` batched worlds as one TorchRL env (``batch_size=[num_envs]``), with the
+    same groups and keys as ``make_env``; world i starts from seed ``seed + i``."""
+    env = HetSwarmTorchRLEnv(make_vector_env(num_envs, scenario, time_limit_s, **kw))
+    env.set_seed(seed)
+    return env
 
 
 class StateCritic(nn.Module):
@@ -73,6 +97,9 @@ def build_group_modules(env, group: str, centralised_critic: bool, hidden: int =
     obs_dim = env.observation_spec[group, "observation"].shape[-1]
     act_spec = env.full_action_spec[group, "action"]
     act_dim = act_spec.shape[-1]
+    # one agent group's bounds (n_agents, act_dim): a batched env's spec adds a world axis
+    low = act_spec.space.low.reshape(-1, n_agents, act_dim)[0]
+    high = act_spec.space.high.reshape(-1, n_agents, act_dim)[0]
     policy_net = nn.Sequential(
         MultiAgentMLP(
             n_agent_inputs=obs_dim,
@@ -95,7 +122,7 @@ def build_group_modules(env, group: str, centralised_critic: bool, hidden: int =
         in_keys=[(group, "loc"), (group, "scale")],
         out_keys=[(group, "action")],
         distribution_class=TanhNormal,
-        distribution_kwargs={"low": act_spec.space.low, "high": act_spec.space.high},
+        distribution_kwargs={"low": low, "high": high},
         return_log_prob=True,
         log_prob_key=(group, "action_log_prob"),
     )
@@ -125,7 +152,15 @@ def build_group_modules(env, group: str, centralised_critic: bool, hidden: int =
 def run(args) -> dict[str, float]:
     torch.manual_seed(args.seed)
     t0 = time.perf_counter()
-    env = make_env(args.scenario, args.time_limit, seed=args.seed)
+    if args.pettingzoo:
+        env = make_env(args.scenario, args.time_limit, seed=args.seed)
+    else:
+        if args.num_envs < 1 or args.frames_per_batch % args.num_envs:
+            raise SystemExit(
+                f"--frames-per-batch ({args.frames_per_batch}) must be a multiple of "
+                f"--num-envs ({args.num_envs} >= 1)"
+            )
+        env = make_batched_env(args.num_envs, args.scenario, args.time_limit, seed=args.seed)
     check_env_specs(env)
     groups = list(env.group_map)
     print(f"groups: {env.group_map}")
@@ -222,6 +257,10 @@ def parse_args(argv=None):
     p.add_argument("--scenario", default="dynamic", help="scenario family")
     p.add_argument("--time-limit", type=float, default=2.0, help="episode time limit (s)")
     p.add_argument("--ippo", action="store_true", help="decentralised critics (IPPO)")
+    p.add_argument("--num-envs", type=int, default=4, help="batched worlds (vector env)")
+    p.add_argument(
+        "--pettingzoo", action="store_true", help="one world through TorchRL's PettingZooWrapper"
+    )
     p.add_argument("--seed", type=int, default=0)
     return p.parse_args(argv)
 

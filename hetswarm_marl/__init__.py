@@ -4,6 +4,7 @@ import hetswarm_marl
 env = hetswarm_marl.parallel_env()            # ParallelEnv, default dynamic scenario family
 aec = hetswarm_marl.env()                     # AEC version
 vec = hetswarm_marl.vector_env(num_envs=16)   # 16 worlds in one process, batched
+sub = hetswarm_marl.subproc_vector_env(num_envs=16, num_workers=2)  # the same, 2 processes
 
 Infos are numbers only; ``hetswarm_marl.termination_reason_name(info["termination_reason"])``
 and ``hetswarm_marl.collision_kind_name(info["collided_with"])`` give the names of the codes
@@ -24,7 +25,12 @@ from hetswarm_marl.envs.infos import (
     termination_reason_code,
     termination_reason_name,
 )
-from hetswarm_marl.envs.vector import HetSwarmVectorEnv, vector_env
+from hetswarm_marl.envs.vector import (
+    HetSwarmVectorEnv,
+    SubprocVectorEnv,
+    subproc_vector_env,
+    vector_env,
+)
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
@@ -34,11 +40,13 @@ __all__ = [
     "TERMINATION_REASONS",
     "EnvConfig",
     "HetSwarmVectorEnv",
+    "SubprocVectorEnv",
     "collision_kind_code",
     "collision_kind_name",
     "env",
     "parallel_env",
     "raw_env",
+    "subproc_vector_env",
     "termination_reason_code",
     "termination_reason_name",
     "vector_env",

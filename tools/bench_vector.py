@@ -5,13 +5,18 @@ single env, vector env at each N), so a shared, noisy machine slows them alike; 
 the median over rounds and only ratios of the same run are compared:
 - world-steps/s of ``vector_env`` for N = 1, 4, 16, 64 (random actions, default dynamic family)
   and the single env's steps/s;
+- world-steps/s of N = 16 worlds over 2 worker processes (``subproc_vector_env``), against the
+  single env and the in-process N = 16 (on a machine with other work the workers share its
+  cores: compare the load average printed at the end);
 - cost per world-step against 5 bare ``stepSimulation`` calls of one world (the single env's,
   as ``tools/bench_env.py`` measures it), and the bare physics of the N worlds stepped in turn
   (many worlds no longer fit the CPU caches, which slows the physics itself);
 - memory per world: RSS growth of building and stepping the N = 64 env, divided by 64;
-- the batched experts' predict cost per row at B = 16 (and the scalar experts' per call);
+- the batched experts' predict cost per row at B = 16 and 64 (and the scalar experts' per
+  call);
 - PPO training fps (SB3 timesteps per second, collection and updates) with 16 batched worlds
-  against one env, on the same training config (``--no-ppo`` skips it).
+  against one env, on the same training config, and with the 16 worlds over 2 worker
+  processes (``--no-ppo`` skips it).
 """
 
 from __future__ import annotations
@@ -33,6 +38,8 @@ if str(ROOT) not in sys.path:  # ``train`` is a program package of the repositor
 import hetswarm_marl  # noqa: E402
 
 SIZES = (1, 4, 16, 64)
+SUBPROC = (16, 2)
+"""Worlds and worker processes of the subprocess block."""
 GOALS = {"speedup16": 2.0, "ratio": 1.5, "ppo": 2.0, "mb": 45.0, "expert_us": 5.0}
 
 
@@ -73,6 +80,10 @@ class Blocks:
         for n, v in self.vecs.items():
             v.reset(seed=100 * n)
             self.pools[n] = _actions(v, rng, n)
+        n, k = SUBPROC
+        self.sub = hetswarm_marl.subproc_vector_env(n, k)
+        self.sub.reset(seed=100 * n)
+        self.sub_pool = _actions(self.sub, rng, n)
         self.seconds = seconds
 
     def bare(self) -> int:
@@ -103,6 +114,14 @@ class Blocks:
             v.step(pool[i % len(pool)])
         return k * n
 
+    def subproc(self) -> int:
+        """The subprocess env's steps, per world-step (as ``vector``)."""
+        v, pool, n = self.sub, self.sub_pool, self.sub.num_envs
+        k = max(3, int(self.seconds / (n * 200e-6)))
+        for i in range(k):
+            v.step(pool[i % len(pool)])
+        return k * n
+
     def bare_worlds(self, n: int) -> int:
         """5 bare substeps of each of the N worlds in turn, per world (cache effects); the
         worlds' physics state is saved before and restored after, so the vector env goes on
@@ -123,8 +142,33 @@ class Blocks:
             p.removeState(state, physicsClientId=c)
         return elapsed / (k * n)
 
+    def pybullet_pass(self, n: int) -> float:
+        """The vector env's PyBullet pass alone (``physics.advance``: motor targets, obstacle
+        poses, 5 x rotor force + torque + ``stepSimulation``, states and contacts) on its N
+        worlds with the current commands, per world: the floor of a world-step. State saved
+        and restored as in ``bare_worlds``."""
+        from hetswarm_marl.envs.vector import physics
+        from hetswarm_marl.sim.bullet import p
+
+        vec = self.vecs[n]
+        st, clients = vec._stepper, [e.world.client for e in vec.envs]
+        t = st.tables
+        poses = st._move_obstacles(t.t)
+        saved = [(c, p.saveState(physicsClientId=c)) for c in clients]
+        args = (st.drones.thrust, st.drones.torque, st.rovers.wheels, st.cfg.rover.wheel_force)
+        k = max(1, int(self.seconds / (n * 180e-6)))
+        t0 = time.perf_counter()
+        for _ in range(k):
+            physics.advance(t, list(range(n)), *args, poses, st.substeps)
+        elapsed = time.perf_counter() - t0
+        for c, state in saved:
+            p.restoreState(stateId=state, physicsClientId=c)
+            p.removeState(state, physicsClientId=c)
+        return elapsed / (k * n)
+
     def close(self) -> None:
         self.single.close()
+        self.sub.close()
         for v in self.vecs.values():
             v.close()
 
@@ -134,15 +178,22 @@ def bench_steps(sizes: tuple[int, ...], rounds: int, seconds: float) -> dict[str
     blocks = Blocks(sizes, seconds)
     samples: dict[str, list[float]] = {"bare": [], "single": []}
     samples |= {f"{kind}{n}": [] for n in sizes for kind in ("vec", "bare")}
+    samples["sub"] = []
+    if 16 in sizes:
+        samples["pass16"] = []
     try:
         for n in sizes:  # warm-up: first steps fill caches and body pools
             blocks.vector(n)
+        blocks.subproc()
         for _ in range(rounds):
             samples["bare"].append(_timed(blocks.bare))
             samples["single"].append(_timed(blocks.single_env))
             for n in sizes:
                 samples[f"vec{n}"].append(_timed(lambda n=n: blocks.vector(n)))
                 samples[f"bare{n}"].append(blocks.bare_worlds(n))
+            samples["sub"].append(_timed(blocks.subproc))
+            if 16 in sizes:
+                samples["pass16"].append(blocks.pybullet_pass(16))
     finally:
         blocks.close()
     return {k: statistics.median(v) for k, v in samples.items()}
@@ -187,7 +238,7 @@ def bench_experts(batch: int = 16, calls: int = 500) -> dict[str, tuple[float, f
     return out
 
 
-def bench_ppo(num_envs: int, timesteps: int, tmp: str) -> float:
+def bench_ppo(num_envs: int, timesteps: int, tmp: str, num_workers: int = 1) -> float:
     """SB3 PPO fps (timesteps / wall s, collection and updates) on the training stack."""
     import torch
     from stable_baselines3.common.logger import configure
@@ -204,6 +255,7 @@ def bench_ppo(num_envs: int, timesteps: int, tmp: str) -> float:
             "mode": "replace",
             "learner": "rover_0",
             "num_envs": num_envs,
+            "num_workers": num_workers,
             "out": tmp,
             "hyper": {"n_steps": rollout // num_envs, "batch_size": 256, "n_epochs": 5},
         }
@@ -245,19 +297,46 @@ def rows(steps, mem, experts, ppo) -> list[tuple[str, str, str]]:
                 "",
             )
         )
-    out.append(("memory per world (MB RSS, N=64)", f"{mem:.1f}", f"<= {GOALS['mb']:.0f}"))
-    for agent, (batched, scalar) in experts.items():
-        goal = f"<= {GOALS['expert_us']:.0f}" if agent.startswith("drone") else ""
-        label = "vectorised" if agent.startswith("drone") else "per-row loop"
-        out.append((f"batched expert {agent} ({label}), B=16 (us per row)", f"{batched:.1f}", goal))
-        out.append((f"scalar expert {agent} (us per call)", f"{scalar:.1f}", ""))
-    if ppo:
-        one, many = ppo
-        out.append(("PPO fps, single env (num_envs 1)", f"{one:.0f}", ""))
+        if n == 16 and "pass16" in steps:
+            floor = steps["pass16"]
+            name = f"vector N={n}: its PyBullet calls alone (us per world; the floor)"
+            out.append((name, f"{1e6 * floor:.0f} ({floor / bare:.2f}x bare)", ""))
+    if "sub" in steps:
+        n, k = SUBPROC
+        per = steps["sub"]
+        vs = f", {steps[f'vec{n}'] / per:.2f}x in-process N={n}" if f"vec{n}" in steps else ""
         out.append(
-            ("PPO fps, 16 batched worlds", f"{many:.0f} ({many / one:.2f}x)", f">= {GOALS['ppo']}x")
+            (
+                f"vector N={n} over {k} worker processes: world-steps/s",
+                f"{1.0 / per:.0f} ({(1.0 / per) / single:.2f}x single{vs})",
+                "",
+            )
         )
+    out.append(("memory per world (MB RSS, N=64)", f"{mem:.1f}", f"<= {GOALS['mb']:.0f}"))
+    for batch, per_agent in experts.items():
+        for agent, (batched, scalar) in per_agent.items():
+            goal = f"<= {GOALS['expert_us']:.0f}" if batch == 16 else ""
+            label = _expert_mode(agent, batch)
+            name = f"batched expert {agent} ({label}), B={batch} (us per row)"
+            out.append((name, f"{batched:.1f}", goal))
+            if batch == 16:
+                out.append((f"scalar expert {agent} (us per call)", f"{scalar:.1f}", ""))
+    if ppo:
+        one, many, workers = ppo
+        goal = f">= {GOALS['ppo']}x"
+        out.append(("PPO fps, single env (num_envs 1)", f"{one:.0f}", ""))
+        out.append(("PPO fps, 16 batched worlds", f"{many:.0f} ({many / one:.2f}x)", goal))
+        name = "PPO fps, 16 batched worlds over 2 workers"
+        out.append((name, f"{workers:.0f} ({workers / one:.2f}x)", ""))
     return out
+
+
+def _expert_mode(agent: str, batch: int) -> str:
+    from agents.batched.rover import VECTOR_MIN_ROWS
+
+    if agent.startswith("drone") or batch >= VECTOR_MIN_ROWS:
+        return "vectorised"
+    return "per-row loop"
 
 
 def main() -> None:
@@ -269,7 +348,7 @@ def main() -> None:
     args = parser.parse_args()
     mem = bench_memory()  # first, in a fresh process
     steps = bench_steps(SIZES, args.rounds, args.seconds)
-    experts = bench_experts()
+    experts = {batch: bench_experts(batch) for batch in (16, 64)}
     ppo = None
     if not args.no_ppo:
         import tempfile
@@ -277,7 +356,8 @@ def main() -> None:
         with tempfile.TemporaryDirectory(prefix="bench-vector-") as tmp:
             one = bench_ppo(1, args.ppo_steps, os.path.join(tmp, "one"))
             many = bench_ppo(16, args.ppo_steps, os.path.join(tmp, "many"))
-        ppo = (one, many)
+            workers = bench_ppo(16, args.ppo_steps, os.path.join(tmp, "workers"), num_workers=2)
+        ppo = (one, many, workers)
     print(f"load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
     print("| measure | value | goal |\n|---|---|---|")
     for name, value, goal in rows(steps, mem, experts, ppo):

@@ -6,6 +6,7 @@ Example::
     python -m train --algo sac --mode replace --learner rover_0 --steps 20000 --out runs/x
     python -m train --out runs/rd --resume --steps 400000     # continue a run
     python -m train --mode replace --learner rover_0 --num-envs 16 --out runs/v16
+    python -m train --mode replace --learner rover_0 --num-envs 16 --num-workers 2 --out runs/w2
 
 Values come from the defaults, then ``--config``, then flags. An existing run directory is
 never overwritten: pass ``--resume`` (same settings; ``--steps`` may grow) or a new ``--out``.
@@ -24,7 +25,7 @@ from train.rundir import RunDirError
 
 log = logging.getLogger("train")
 
-FLAGS = ("algo", "mode", "learner", "suite", "steps", "seed", "out", "num_envs")
+FLAGS = ("algo", "mode", "learner", "suite", "steps", "seed", "out", "num_envs", "num_workers")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -45,6 +46,11 @@ def parser() -> argparse.ArgumentParser:
         "--num-envs",
         type=int,
         help="worlds stepped together in one batched vector env (default 1: one env)",
+    )
+    p.add_argument(
+        "--num-workers",
+        type=int,
+        help="processes the --num-envs worlds are split over (default 1: all in this one)",
     )
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -237,6 +237,11 @@ class TrainConfig:
     predicting in batch (``train.vector``; replace mode, or residual mode without gate or
     threat features, and ``env.history`` 1). SB3 then collects N transitions per step, so
     PPO's ``n_steps`` counts per world."""
+    num_workers: int = 1
+    """Worker processes the ``num_envs`` worlds are split over: 1 steps them all in this
+    process; K > 1 runs K contiguous blocks of worlds in K processes
+    (``hetswarm_marl.subproc_vector_env``; the same results bit for bit, stepped in
+    parallel). At most ``num_envs``."""
     env: EnvSection = field(default_factory=EnvSection)
     residual: ResidualSection = field(default_factory=ResidualSection)
     normalize: NormalizeSection = field(default_factory=NormalizeSection)
@@ -247,8 +252,13 @@ class TrainConfig:
         _one_of(self.mode, MODES, "mode")
         _one_of(self.learner, LEARNERS, "learner agent")
         _one_of(self.suite, SUITES, "suite")
-        for name in ("steps", "checkpoint_every", "torch_threads", "num_envs"):
+        for name in ("steps", "checkpoint_every", "torch_threads", "num_envs", "num_workers"):
             _positive_int(getattr(self, name), name)
+        if self.num_workers > self.num_envs:
+            raise ValueError(
+                f"num_workers must be <= num_envs ({self.num_envs}): each worker process steps "
+                f"a block of the worlds, got {_short(self.num_workers)}"
+            )
         if not _is_int(self.seed) or self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {_short(self.seed)}")
         if self.max_minutes is not None and not (

@@ -19,8 +19,9 @@ import yaml
 from agents.sb3 import CONFIG_NAME, latest_checkpoint
 from train.config import RECORD_KEYS, TrainConfig, config_differences
 
-RESUMABLE_CHANGES = ("steps", "progress_bar", "max_minutes")
-"""Settings a resumed run may change."""
+RESUMABLE_CHANGES = ("steps", "progress_bar", "max_minutes", "num_workers")
+"""Settings a resumed run may change (``num_workers`` changes how the worlds are stepped, not
+what they give)."""
 
 
 class RunDirError(ValueError):

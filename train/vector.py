@@ -5,7 +5,9 @@ trained partners; residual mode: ``ResidualVecAdapter`` over the learner's batch
 ``env.action_repeat``) -> ``VecMonitor`` (episode returns, lengths, ``is_success``) ->
 VecNormalize (in ``train.envs.make_vec_env``). Each world is the env that ``num_envs`` 1
 builds (same layouts from the suite, same reward, same wrappers' rules); world ``i`` is
-seeded ``seed + i``, as SB3 seeds a ``DummyVecEnv``.
+seeded ``seed + i``, as SB3 seeds a ``DummyVecEnv``. With ``num_workers`` K > 1 the worlds
+are split over K processes (``hetswarm_marl.subproc_vector_env``), with the same results;
+the partners, the adapter and SB3 stay in this process.
 """
 
 from __future__ import annotations
@@ -24,17 +26,27 @@ log = logging.getLogger(__name__)
 
 
 def make_vector_env(cfg: TrainConfig) -> Any:
-    """The raw vector env (``train.envs.make_parallel_env``'s arguments, ``num_envs`` worlds)."""
+    """The raw vector env (``train.envs.make_parallel_env``'s arguments, ``num_envs`` worlds,
+    over ``num_workers`` processes when it is > 1)."""
     kwargs: dict[str, Any] = {"scenario": "failure"}
     if cfg.env.reward_weights:
         kwargs["reward"] = cfg.env.reward_config()
+    if cfg.num_workers > 1:
+        return hetswarm_marl.subproc_vector_env(cfg.num_envs, cfg.num_workers, **kwargs)
     return hetswarm_marl.vector_env(num_envs=cfg.num_envs, **kwargs)
+
+
+def template_world(venv: Any) -> Any:
+    """One world of ``venv`` to read the config, spaces and layouts from (never stepped):
+    the subprocess env's local ``template``, or the in-process env's first world."""
+    template = getattr(venv, "template", None)
+    return template if template is not None else venv.envs[0]
 
 
 def batched_team(cfg: TrainConfig, venv: Any) -> dict[str, Any]:
     """One batched policy per agent: the batched expert (the learner's entry is its expert,
     the base of a residual), or per-world copies of a trained partner from ``cfg.partners``."""
-    n, world = venv.num_envs, venv.envs[0]
+    n, world = venv.num_envs, template_world(venv)
     team: dict[str, Any] = make_batched_expert_team(world, n)
     for agent in cfg.partners:
         copies = [make_team(cfg, world)[agent] for _ in range(n)]
@@ -48,7 +60,11 @@ def make_batched_vec_env(cfg: TrainConfig) -> Any:
     from stable_baselines3.common.vec_env import VecMonitor
 
     venv = make_vector_env(cfg)
-    team = batched_team(cfg, venv)
+    try:
+        team = batched_team(cfg, venv)
+    except BaseException:
+        venv.close()  # worker processes, if any, end now rather than at garbage collection
+        raise
     partners = {a: p for a, p in team.items() if a != cfg.learner}
     adapter = None
     if cfg.mode == "residual":
@@ -69,5 +85,6 @@ def make_batched_vec_env(cfg: TrainConfig) -> Any:
         cfg.env.action_repeat,
         adapter,
     )
-    log.info("training on %d batched worlds", cfg.num_envs)
+    where = f"over {cfg.num_workers} worker processes" if cfg.num_workers > 1 else "in process"
+    log.info("training on %d batched worlds, %s", cfg.num_envs, where)
     return VecMonitor(vec, info_keywords=("is_success",))

@@ -2,9 +2,11 @@
 
 - ``BatchedDronePolicy``: the drone APF expert vectorised over rows (per-row escape state),
   bit-identical to ``ExpertDronePolicy`` row by row.
-- ``BatchedRoverPolicy``: one scalar ``ExpertRoverPolicy`` per row behind the same interface
-  (not vectorised: the rover expert's state and branching are per episode); ``PerRowPolicy``
-  does the same for any scalar policies (e.g. trained partners).
+- ``BatchedRoverPolicy``: ``ExpertRoverPolicy`` row by row, bit-identical; from
+  ``VECTOR_MIN_ROWS`` rows vectorised (``rover_vec.VectorRover``: numpy over rows, the
+  obstacle links and evasions per row where they act), below that (or for a world-frame
+  formation) one scalar expert per row; ``PerRowPolicy`` runs any scalar policies per row
+  (e.g. trained partners).
 - ``make_batched_expert_team(env, batch_size, profile, overrides)``.
 
 ``predict(obs (B, n), state=None, episode_start=(B,) bool, rows=None) -> (actions (B, m),

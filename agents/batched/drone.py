@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.batched.rows import checked_batch
 from agents.expert.apf import APFParams
 from agents.expert.columns import DRONE_MATE_COLUMNS, OBSTACLE_COLUMNS, TableColumns
 from agents.expert.expert import ExpertDronePolicy
@@ -81,17 +82,10 @@ class BatchedDronePolicy:
         """Actions (B, 3) float32 for observations (B, obs_dim); ``episode_start`` (B,) bool
         resets those rows first. ``rows``: an index array; then ``observation`` holds those
         rows only (the others keep their state untouched)."""
-        obs = np.asarray(observation)
         n = self.batch_size if rows is None else len(rows)
-        if obs.shape != (n, self.size):
-            raise ValueError(
-                f"observation has shape {obs.shape}; expected {(n, self.size)} "
-                "(rows x observation size)"
-            )
-        if episode_start is not None:
-            starts = np.asarray(episode_start, bool).reshape(n)
-            if starts.any():
-                self.reset(starts if rows is None else np.asarray(rows)[starts])
+        obs, starts = checked_batch(observation, self.size, n, episode_start)
+        if starts.any():
+            self.reset(starts if rows is None else np.asarray(rows)[starts])
         if rows is None:
             return self._act(obs.astype(np.float64), self._state).astype(np.float32), state
         part = {k: v[rows] for k, v in self._state.items()}

@@ -13,6 +13,22 @@ from typing import Any
 import numpy as np
 
 
+def checked_batch(
+    observation: Any, size: int, n_rows: int, episode_start: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    """``observation`` as an (n_rows, size) array and ``episode_start`` as (n_rows,) bool (all
+    False when None); a wrong shape is refused, naming both shapes."""
+    obs = np.asarray(observation)
+    if obs.shape != (n_rows, size):
+        raise ValueError(
+            f"observation has shape {obs.shape}; expected {(n_rows, size)} "
+            "(rows x observation size)"
+        )
+    if episode_start is None:
+        return obs, np.zeros(n_rows, bool)
+    return obs, np.asarray(episode_start, bool).reshape(n_rows)
+
+
 class PerRowPolicy:
     """``len(policies)`` scalar policies, one per row (see the module docstring)."""
 
@@ -40,16 +56,8 @@ class PerRowPolicy:
         """Actions (B, action_dim) float32 for observations (B, obs_dim); ``episode_start``
         (B,) bool resets those rows first. ``rows``: an index array; then ``observation``
         holds those rows only (the other policies are not called)."""
-        obs = np.asarray(observation)
         idx = range(self.batch_size) if rows is None else [int(i) for i in rows]
-        if obs.shape != (len(idx), self.size):
-            raise ValueError(
-                f"observation has shape {obs.shape}; expected {(len(idx), self.size)} "
-                "(rows x observation size)"
-            )
-        starts = np.zeros(len(idx), bool)
-        if episode_start is not None:
-            starts = np.asarray(episode_start, bool).reshape(len(idx))
+        obs, starts = checked_batch(observation, self.size, len(idx), episode_start)
         out = np.empty((len(idx), self.action_dim), np.float32)
         for k, (i, row) in enumerate(zip(idx, obs, strict=True)):
             if starts[k]:

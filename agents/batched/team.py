@@ -21,7 +21,7 @@ def make_batched_expert_team(
     """One batched expert per agent of ``env`` (anything with ``config``, ``possible_agents``,
     ``obs_layout`` and ``leader_of``: a ``parallel_env`` or a ``vector_env``), for
     ``batch_size`` rows; ``profile``, ``overrides`` and parameter groups as
-    ``make_expert_team``. Drones: vectorised; rovers: one scalar expert per row."""
+    ``make_expert_team``. Drones: vectorised; rovers: see ``BatchedRoverPolicy``."""
     if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
         raise ValueError(f"batch_size must be an integer >= 1, got {batch_size!r}")
     teams = [make_expert_team(env, profile, overrides, **groups) for _ in range(batch_size)]

@@ -66,6 +66,8 @@ Vector version
     ``hetswarm_marl.vector_env(num_envs=N, **arguments above)``: N worlds in one process,
     batched (dict of (N, ...) arrays per agent, Gymnasium ``SAME_STEP`` autoreset), world i
     bit-identical to this env reset with ``seed + i``; see ``hetswarm_marl.envs.vector.env``.
+    ``hetswarm_marl.subproc_vector_env(num_envs=N, num_workers=K, ...)``: the same, the worlds
+    split over K worker processes (``hetswarm_marl.envs.vector.subproc``).
 
 Version history
     v0: first release.

@@ -3,8 +3,8 @@ mode: replace
 learner: drone_0
 suite: paper-dynamic
 steps: 100000
-seed: 0
-out: runs/imitate-drone4
+seed: 1
+out: runs/imitate-drone6
 checkpoint_every: 50000
 torch_threads: 1
 progress_bar: true
@@ -12,8 +12,9 @@ max_minutes: null
 hyper:
   policy_kwargs:
     net_arch:
-    - 256
-    - 256
+    - 512
+    - 512
+    - 512
 partners: {}
 init_from: null
 num_envs: 1

@@ -1,4 +1,5 @@
-"""TorchRL example: PettingZooWrapper specs with heterogeneous groups, a tiny MAPPO run."""
+"""TorchRL example: PettingZooWrapper and batched-env specs with heterogeneous groups, tiny
+MAPPO runs on both."""
 
 from __future__ import annotations
 
@@ -64,11 +65,37 @@ def test_check_env_specs_with_heterogeneous_groups(n_drones, n_rovers):
     env.close()
 
 
-@pytest.mark.parametrize("ippo", [False, True])
-def test_tiny_mappo_collects_and_updates(ippo):
+def test_batched_env_has_the_wrappers_groups_and_keys():
+    """The example's default env (4 batched worlds) offers what the PettingZooWrapper path does,
+    with a world axis in front."""
+    single = torchrl_mappo.make_env(time_limit_s=0.5, n_drones=2, n_rovers=3)
+    batched = torchrl_mappo.make_batched_env(4, time_limit_s=0.5, n_drones=2, n_rovers=3)
+    check_env_specs(batched)
+    assert batched.group_map == single.group_map
+    for key in [("drone", "observation"), ("rover", "observation"), "state"]:
+        assert batched.observation_spec[key].shape == (4, *single.observation_spec[key].shape)
+    for group in ("drone", "rover"):
+        want = single.full_action_spec[group, "action"].shape
+        assert batched.full_action_spec[group, "action"].shape == (4, *want)
+        assert set(batched.observation_spec[group, "info"].keys()) == set(
+            single.observation_spec[group, "info"].keys()
+        )
+    td = batched.rollout(30, break_when_any_done=False)  # 24 steps per episode
+    assert td["next", "done"][:, 23].all() and not td["next", "done"][:, :23].any()
+    single.close()
+    batched.close()
+
+
+@pytest.mark.parametrize("extra", [[], ["--ippo"], ["--pettingzoo"], ["--num-envs", "2", "--ippo"]])
+def test_tiny_mappo_collects_and_updates(extra):
     args = ["--frames", "256", "--frames-per-batch", "128", "--minibatch", "64"]
-    stats = torchrl_mappo.main(args + (["--ippo"] if ippo else []))
+    stats = torchrl_mappo.main(args + extra)
     assert stats["frames"] == 256
     assert stats["updates"] == 2 * 2 * 2 * 2  # batches x groups x epochs x minibatches
     for g in ("drone", "rover"):
         assert math.isfinite(stats[f"{g}_loss"])
+
+
+def test_frames_per_batch_must_split_over_the_worlds():
+    with pytest.raises(SystemExit, match="multiple of --num-envs"):
+        torchrl_mappo.main(["--frames", "30", "--frames-per-batch", "30", "--num-envs", "4"])

@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import agents.batched.rover as batched_rover
 import hetswarm_marl
-from agents.batched import BatchedDronePolicy, make_batched_expert_team
+from agents.batched import BatchedDronePolicy, BatchedRoverPolicy, make_batched_expert_team
 from agents.expert import make_expert_team
 from hetswarm_marl.scenarios import AgentSpec, ObstacleSpec, ScenarioSpec
 
@@ -26,14 +27,26 @@ def trap(mixed_scenario) -> ScenarioSpec:
     )
 
 
+@pytest.fixture(params=["vector", "rows"])
+def rover_mode(request, monkeypatch) -> str:
+    """Run the batched rover vectorised (``VectorRover``) or per row (``_ScalarRows``)."""
+    monkeypatch.setattr(batched_rover, "VECTOR_MIN_ROWS", 1 if request.param == "vector" else 999)
+    return request.param
+
+
 @pytest.mark.parametrize("team", [(1, 1), (2, 2)], ids=["1+1", "2+2"])
 @pytest.mark.parametrize("profile", ["default", "paper"])
-def test_rows_equal_scalar_experts(trap, team, profile):
+def test_rows_equal_scalar_experts(trap, team, profile, rover_mode):
     n = 3
     vec = hetswarm_marl.vector_env(
         num_envs=n, scenario=trap, n_drones=team[0], n_rovers=team[1], max_cycles=320
     )
     batched = make_batched_expert_team(vec, n, profile)
+    assert all(
+        p.vectorised == (rover_mode == "vector")
+        for p in batched.values()
+        if isinstance(p, BatchedRoverPolicy)
+    )
     scalar = [make_expert_team(vec, profile) for _ in range(n)]
     obs, _ = vec.reset(seed=2)
     starts = np.ones(n, bool)
@@ -70,4 +83,84 @@ def test_batch_size_and_resets():
     drone.predict(obs["drone_0"][1:], rows=np.array([1]))
     assert all(drone._state[k][0] == before[k][0] for k in before)
     assert drone._state["hold"][1] < before["hold"][1]
+    vec.close()
+
+
+def _rollout(vec, batched, scalar, steps: int, seed: int) -> dict[str, int]:
+    """Drive ``vec`` by ``batched``, assert every rover row equals its scalar expert bit for
+    bit; counts of the rover branches seen (in the scalar experts)."""
+    n = vec.num_envs
+    seen = dict.fromkeys(("linked", "moving_linked", "evading", "reconnect", "ends"), 0)
+    obs, _ = vec.reset(seed=seed)
+    starts = np.ones(n, bool)
+    for t in range(steps):
+        acts = {a: batched[a].predict(obs[a], episode_start=starts)[0] for a in vec.agents}
+        for i in range(n):
+            for a in vec.agents:
+                if not a.startswith("rover"):
+                    continue
+                e = scalar[i][a]
+                if starts[i]:
+                    e.reset()
+                was = e.disconnected
+                want = e.predict(obs[a][i])[0]
+                assert acts[a][i].tobytes() == want.tobytes(), (a, i, t)
+                seen["linked"] += e.linked_to_obstacle
+                seen["moving_linked"] += e._obstacles.moving_linked
+                seen["evading"] += e._check.active
+                seen["reconnect"] += was and not e.disconnected
+        obs, _, term, trunc, _ = vec.step(acts)
+        starts = term["drone_0"] | trunc["drone_0"]
+        seen["ends"] += int(starts.sum())
+    return seen
+
+
+@pytest.mark.parametrize(
+    ("scenario", "team", "profile"),
+    [
+        ("dynamic", (1, 1), "default"),
+        ("paper-dynamic-dense", (2, 2), "default"),
+        ("paper-dynamic-dense", (2, 2), "paper"),
+        ("failure", (1, 1), "default"),
+    ],
+)
+def test_vector_rover_dense_rollouts(monkeypatch, scenario, team, profile):
+    """Long rollouts through dense moving obstacles (generated families, autoresets): obstacle
+    links to static and moving obstacles, disconnection and reconnection, evasions all occur,
+    and the vectorised rover stays bit-identical to the scalar experts."""
+    monkeypatch.setattr(batched_rover, "VECTOR_MIN_ROWS", 1)
+    n = 4
+    vec = hetswarm_marl.vector_env(
+        num_envs=n, scenario=scenario, n_drones=team[0], n_rovers=team[1], max_cycles=450
+    )
+    batched = make_batched_expert_team(vec, n, profile)
+    scalar = [make_expert_team(vec, profile) for _ in range(n)]
+    seen = _rollout(vec, batched, scalar, 700, seed=5)
+    vec.close()
+    assert seen["linked"] > 100 and seen["ends"] > 0, seen
+    if profile == "default":
+        assert seen["evading"] > 100, seen
+    if team == (1, 1):
+        assert seen["moving_linked"] > 100, seen
+    if scenario == "failure":  # reconnections are rare: this seed has one
+        assert seen["reconnect"] > 0, seen
+
+
+def test_vector_rover_rows_and_fallback(monkeypatch):
+    """``rows`` moves only those rows; a world-frame formation runs per row."""
+    monkeypatch.setattr(batched_rover, "VECTOR_MIN_ROWS", 1)
+    vec = hetswarm_marl.vector_env(num_envs=3, scenario="paper-dynamic-dense")
+    obs, _ = vec.reset(seed=1)
+    rover = make_batched_expert_team(vec, 3)["rover_0"]
+    scalar = [make_expert_team(vec)["rover_0"] for _ in range(3)]
+    for t in range(60):
+        sub = np.array([0, 2]) if t % 3 else np.array([1])
+        got = rover.predict(obs["rover_0"][sub], rows=sub)[0]
+        for k, i in enumerate(sub.tolist()):
+            assert got[k].tobytes() == scalar[i].predict(obs["rover_0"][i])[0].tobytes()
+        obs = vec.step({a: np.zeros((3, *vec.single_action_space(a).shape)) for a in vec.agents})[0]
+    with pytest.raises(ValueError, match=r"expected \(3, "):
+        rover.predict(obs["rover_0"][:2])
+    world = make_batched_expert_team(vec, 3, overrides={"formation.frame": "world"})["rover_0"]
+    assert rover.vectorised and not world.vectorised
     vec.close()

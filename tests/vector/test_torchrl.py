@@ -25,6 +25,8 @@ def test_specs():
     assert env.batch_size == torch.Size([3])
     assert env.full_action_spec["rover", "action"].shape == (3, 2, 2)
     assert set(env.observation_spec["drone", "info"].keys()) == set(hetswarm_marl.INFO_KEYS)
+    state_dim = env.observation_spec["state"].shape
+    assert state_dim == (3, env.vec.envs[0].state_space.shape[0])
     env.close()
 
 
@@ -43,6 +45,7 @@ def test_rollout_crosses_resets_like_the_single_env():
         for group, agents in env.group_map.items():
             want = np.stack([obs[a] for a in agents])
             assert np.array_equal(td[group, "observation"][1, t].numpy(), want), (t, group)
+        assert np.array_equal(td["state"][1, t].numpy(), single.state()), t
         acts = {}
         for group, agents in env.group_map.items():
             for k, a in enumerate(agents):
@@ -50,6 +53,8 @@ def test_rollout_crosses_resets_like_the_single_env():
         obs, rew, term, trunc, _ = single.step(acts)
         last = td["next", "rover", "observation"][1, t, 0].numpy()
         assert np.array_equal(last, obs["rover_0"]), t
+        final_state = np.concatenate([obs[a] for a in single.possible_agents])
+        assert np.array_equal(td["next", "state"][1, t].numpy(), final_state), t
         assert td["next", "rover", "reward"][1, t, 1, 0].item() == pytest.approx(rew["rover_1"])
         if not single.agents:
             obs, _ = single.reset()

@@ -5,7 +5,10 @@ Groups as TorchRL's ``PettingZooWrapper`` makes them for the single env: ``drone
 (N, n_group, act_dim) in ``[-1, 1]``, ``(group, "reward")``, ``(group, "done" /
 "terminated" / "truncated")`` (N, n_group, 1) and ``(group, "info", key)`` for every
 ``hetswarm_marl.INFO_KEYS`` entry (float32); plus the team's ``done`` / ``terminated`` /
-``truncated`` (N, 1). Termination is shared by a world's team.
+``truncated`` (N, 1), and the global ``state`` (N, state_dim): every agent's observation
+concatenated in ``possible_agents`` order, as ``parallel_env.state()`` and
+``PettingZooWrapper(return_state=True)`` give it (for centralised critics, MAPPO).
+Termination is shared by a world's team.
 
 Resets: the vector env restarts an ended world in the same step (``SAME_STEP``); this env
 returns that step's *final* observation and infos under ``"next"`` (TorchRL's convention),
@@ -70,6 +73,10 @@ class HetSwarmTorchRLEnv(EnvBase):
             )
             rew[group] = Composite(reward=Unbounded(shape=(n, m, 1), device=dev), shape=(n, m))
             done[group] = Composite(_flags((n, m, 1), dev), shape=(n, m))
+        spaces = [self.vec.single_observation_space(a) for a in self.vec.possible_agents]
+        s_low = torch.as_tensor(np.concatenate([sp.low for sp in spaces])).expand(n, -1)
+        s_high = torch.as_tensor(np.concatenate([sp.high for sp in spaces])).expand(n, -1)
+        obs["state"] = Bounded(s_low, s_high, shape=s_low.shape, dtype=torch.float32, device=dev)
         self.observation_spec = Composite(obs, shape=(n,))
         self.full_action_spec = Composite(act, shape=(n,))
         self.full_reward_spec = Composite(rew, shape=(n,))
@@ -129,6 +136,8 @@ class HetSwarmTorchRLEnv(EnvBase):
                 batch_size=shape,
                 device=dev,
             )
+        state = np.concatenate([obs[a] for a in self.vec.possible_agents], axis=1)
+        out["state"] = torch.as_tensor(state, dtype=torch.float32, device=dev)
         return out
 
     def _flags_td(self, term: np.ndarray, trunc: np.ndarray) -> TensorDictBase:
