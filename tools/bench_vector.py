@@ -5,9 +5,9 @@ single env, vector env at each N), so a shared, noisy machine slows them alike; 
 the median over rounds and only ratios of the same run are compared:
 - world-steps/s of ``vector_env`` for N = 1, 4, 16, 64 (random actions, default dynamic family)
   and the single env's steps/s;
-- world-steps/s of N = 16 worlds over 2 worker processes (``subproc_vector_env``), against the
-  single env and the in-process N = 16 (on a machine with other work the workers share its
-  cores: compare the load average printed at the end);
+- world-steps/s of N = 16 and N = 64 worlds over 2 worker processes (``subproc_vector_env``),
+  against the single env and the in-process env of the same N (on a machine with other work
+  the workers share its cores: compare the load average printed at the end);
 - cost per world-step against 5 bare ``stepSimulation`` calls of one world (the single env's,
   as ``tools/bench_env.py`` measures it), and the bare physics of the N worlds stepped in turn
   (many worlds no longer fit the CPU caches, which slows the physics itself);
@@ -38,7 +38,8 @@ if str(ROOT) not in sys.path:  # ``train`` is a program package of the repositor
 import hetswarm_marl  # noqa: E402
 
 SIZES = (1, 4, 16, 64)
-SUBPROC = (16, 2)
+SUBPROC = ((16, 2), (64, 2))
+"""(worlds, worker processes) of the ``subproc_vector_env`` blocks."""
 """Worlds and worker processes of the subprocess block."""
 GOALS = {"speedup16": 2.0, "ratio": 1.5, "ppo": 2.0, "mb": 45.0, "expert_us": 5.0}
 
@@ -80,10 +81,11 @@ class Blocks:
         for n, v in self.vecs.items():
             v.reset(seed=100 * n)
             self.pools[n] = _actions(v, rng, n)
-        n, k = SUBPROC
-        self.sub = hetswarm_marl.subproc_vector_env(n, k)
-        self.sub.reset(seed=100 * n)
-        self.sub_pool = _actions(self.sub, rng, n)
+        self.subs = {n: hetswarm_marl.subproc_vector_env(n, k) for n, k in SUBPROC}
+        self.sub_pools = {}
+        for n, v in self.subs.items():
+            v.reset(seed=100 * n)
+            self.sub_pools[n] = _actions(v, rng, n)
         self.seconds = seconds
 
     def bare(self) -> int:
@@ -114,9 +116,9 @@ class Blocks:
             v.step(pool[i % len(pool)])
         return k * n
 
-    def subproc(self) -> int:
+    def subproc(self, n: int) -> int:
         """The subprocess env's steps, per world-step (as ``vector``)."""
-        v, pool, n = self.sub, self.sub_pool, self.sub.num_envs
+        v, pool = self.subs[n], self.sub_pools[n]
         k = max(3, int(self.seconds / (n * 200e-6)))
         for i in range(k):
             v.step(pool[i % len(pool)])
@@ -168,7 +170,8 @@ class Blocks:
 
     def close(self) -> None:
         self.single.close()
-        self.sub.close()
+        for v in self.subs.values():
+            v.close()
         for v in self.vecs.values():
             v.close()
 
@@ -178,20 +181,22 @@ def bench_steps(sizes: tuple[int, ...], rounds: int, seconds: float) -> dict[str
     blocks = Blocks(sizes, seconds)
     samples: dict[str, list[float]] = {"bare": [], "single": []}
     samples |= {f"{kind}{n}": [] for n in sizes for kind in ("vec", "bare")}
-    samples["sub"] = []
+    samples |= {f"sub{n}": [] for n, _ in SUBPROC}
     if 16 in sizes:
         samples["pass16"] = []
     try:
         for n in sizes:  # warm-up: first steps fill caches and body pools
             blocks.vector(n)
-        blocks.subproc()
+        for n, _ in SUBPROC:
+            blocks.subproc(n)
         for _ in range(rounds):
             samples["bare"].append(_timed(blocks.bare))
             samples["single"].append(_timed(blocks.single_env))
             for n in sizes:
                 samples[f"vec{n}"].append(_timed(lambda n=n: blocks.vector(n)))
                 samples[f"bare{n}"].append(blocks.bare_worlds(n))
-            samples["sub"].append(_timed(blocks.subproc))
+            for n, _ in SUBPROC:
+                samples[f"sub{n}"].append(_timed(lambda n=n: blocks.subproc(n)))
             if 16 in sizes:
                 samples["pass16"].append(blocks.pybullet_pass(16))
     finally:
@@ -301,9 +306,10 @@ def rows(steps, mem, experts, ppo) -> list[tuple[str, str, str]]:
             floor = steps["pass16"]
             name = f"vector N={n}: its PyBullet calls alone (us per world; the floor)"
             out.append((name, f"{1e6 * floor:.0f} ({floor / bare:.2f}x bare)", ""))
-    if "sub" in steps:
-        n, k = SUBPROC
-        per = steps["sub"]
+    for n, k in SUBPROC:
+        per = steps.get(f"sub{n}")
+        if per is None:
+            continue
         vs = f", {steps[f'vec{n}'] / per:.2f}x in-process N={n}" if f"vec{n}" in steps else ""
         out.append(
             (
