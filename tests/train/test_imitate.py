@@ -195,12 +195,20 @@ def test_init_from_a_missing_folder_is_a_config_error(tmp_path):
         finetune_config(tmp_path / "ft", tmp_path / "none")
 
 
-@pytest.mark.parametrize("history,message", [(0, "env.history must be"), (3, "do not match")])
-def test_a_folder_whose_history_does_not_fit_is_refused(clone, tmp_path, history, message):
+@pytest.mark.parametrize(
+    "key,value,message",
+    [
+        ("history", 0, "env.history must be"),
+        ("history", 3, "do not match"),
+        ("history_stride", 0, "env.history_stride must be"),
+        ("history_stride", "2", "env.hi"),
+    ],
+)
+def test_a_folder_whose_history_does_not_fit_is_refused(clone, tmp_path, key, value, message):
     folder = tmp_path / "edited"
     shutil.copytree(clone, folder)
     cfg = yaml.safe_load((folder / "config.yaml").read_text())
-    cfg["env"]["history"] = history
+    cfg["env"][key] = value
     (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
     env, _ = _short_episode_env()
     with pytest.raises(ValueError, match=message):
@@ -223,18 +231,6 @@ def test_a_frame_stacked_clone_fine_tunes_and_loads_with_its_history(clone, tmp_
     mine = model.predict(cloned.normalize(frames)[None], deterministic=True)[0][0]
     np.testing.assert_allclose(np.clip(mine, -1, 1), cloned.decide(frames), atol=1e-6)
     venv.close()
-
-
-@pytest.mark.parametrize("stride,message", [(0, "env.history_stride must be"), ("2", "env.hi")])
-def test_a_folder_whose_history_stride_is_bad_is_refused(clone, tmp_path, stride, message):
-    folder = tmp_path / "edited"
-    shutil.copytree(clone, folder)
-    cfg = yaml.safe_load((folder / "config.yaml").read_text())
-    cfg["env"]["history_stride"] = stride
-    (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
-    env, _ = _short_episode_env()
-    with pytest.raises(ValueError, match=message):
-        load_policy(folder, env, "rover_0")
 
 
 def test_a_folder_without_a_history_stride_loads_with_consecutive_frames(clone, tmp_path):

@@ -73,18 +73,8 @@ class HetSwarmVectorEnv:
         autoreset_options: Callable[[int], dict | None] | None = None,
         **kwargs: Any,
     ):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs}")
-        if config is not None and kwargs:
-            raise TypeError("pass either an EnvConfig or keyword arguments, not both")
-        self.config = config if config is not None else EnvConfig.from_kwargs(**kwargs)
-        if self.config.render_mode is not None:
-            raise ValueError(
-                f"render_mode must be None for vector_env, got {self.config.render_mode!r}"
-            )
-        self.num_envs = int(num_envs)
+        self.num_envs = checked_num_envs(num_envs)
+        self.config = vector_config(config, kwargs)
         self.envs = tuple(HetSwarmParallelEnv(self.config) for _ in range(self.num_envs))
         first = self.envs[0]
         self.possible_agents = list(first.possible_agents)
@@ -128,7 +118,7 @@ class HetSwarmVectorEnv:
     ) -> tuple[Obs, Infos]:
         """Reset every world (see the module docstring for ``seed`` and ``options``)."""
         self._check_open()
-        seeds, opts = self._seeds(seed), self._options(options)
+        seeds, opts = world_seeds(seed, self.num_envs), world_options(options, self.num_envs)
         self._needs_reset = True
         rows = [self._reset_world(w, seeds[w], opts[w]) for w in range(self.num_envs)]
         self._stepper.tables.rebuild_motion()
@@ -147,8 +137,8 @@ class HetSwarmVectorEnv:
         self._check_open()
         if self._needs_reset:
             raise RuntimeError("reset_worlds() called before reset(); call reset()")
-        idx = np.flatnonzero(self._mask(mask, "reset_worlds() argument mask"))
-        seeds, opts = self._seeds(seed), self._options(options)
+        idx = np.flatnonzero(world_mask(mask, self.num_envs, "reset_worlds() argument mask"))
+        seeds, opts = world_seeds(seed, self.num_envs), world_options(options, self.num_envs)
         obs = {a: v.copy() for a, v in self._last_obs.items()}
         infos = {a: {k: v.copy() for k, v in d.items()} for a, d in self._last_infos.items()}
         for w in idx.tolist():
@@ -173,7 +163,7 @@ class HetSwarmVectorEnv:
         if active is None:
             obs, rew, reason, infos = self._stepper.step(acts)
         else:
-            obs, rew, reason, infos = self._step_some(acts, self._mask(active))
+            obs, rew, reason, infos = self._step_some(acts, world_mask(active, self.num_envs))
         term = (reason != 0) & (reason != out_lib.TIME_LIMIT)
         trunc = reason == out_lib.TIME_LIMIT
         rewards = {a: rew[:, i].copy() for i, a in enumerate(self.possible_agents)}
@@ -184,15 +174,6 @@ class HetSwarmVectorEnv:
             self._autoreset(ended, obs, infos)
         self._remember(obs, infos)
         return obs, rewards, terms, truncs, infos
-
-    def _mask(self, active: Any, what: str = "step() argument active") -> np.ndarray:
-        mask = np.asarray(active)
-        if mask.shape != (self.num_envs,) or mask.dtype != bool:
-            raise ValueError(
-                f"{what} must be a bool array of shape ({self.num_envs},), "
-                f"got {mask.dtype} {mask.shape}"
-            )
-        return mask
 
     def _step_some(self, acts: dict[str, np.ndarray], mask: np.ndarray):
         """Step the worlds of ``mask``; the others' rows come from their last step."""
@@ -242,28 +223,6 @@ class HetSwarmVectorEnv:
         self._stepper.load(w, env)
         return obs, infos
 
-    def _seeds(self, seed: Any) -> list[int | None]:
-        n = self.num_envs
-        if seed is None:
-            return [None] * n
-        if isinstance(seed, Sequence) and not isinstance(seed, str | bytes):
-            if len(seed) != n:
-                raise ValueError(f"reset() argument seed: {len(seed)} seeds for {n} worlds")
-            for s in seed:
-                if s is not None:
-                    check_seed(s, "reset() argument seed: ")
-            return [None if s is None else int(s) for s in seed]
-        check_seed(seed, "reset() argument ")
-        return [int(seed) + i for i in range(n)]
-
-    def _options(self, options: Any) -> list[dict | None]:
-        n = self.num_envs
-        if isinstance(options, Sequence) and not isinstance(options, str | bytes):
-            if len(options) != n:
-                raise ValueError(f"reset() argument options: {len(options)} entries for {n} worlds")
-            return list(options)
-        return [options] * n
-
     def _check_open(self) -> None:
         if self._closed:
             raise RuntimeError("the vector env is closed")
@@ -294,6 +253,61 @@ class HetSwarmVectorEnv:
     def __del__(self) -> None:
         with contextlib.suppress(Exception):
             self.close()
+
+
+def checked_num_envs(num_envs: Any) -> int:
+    """``num_envs`` as an int, refused unless an integer >= 1."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    if num_envs < 1:
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs}")
+    return int(num_envs)
+
+
+def vector_config(config: EnvConfig | None, kwargs: dict[str, Any]) -> EnvConfig:
+    """The worlds' config: ``config`` or ``parallel_env`` keyword arguments (not both); no
+    ``render_mode``."""
+    if config is not None and kwargs:
+        raise TypeError("pass either an EnvConfig or keyword arguments, not both")
+    cfg = config if config is not None else EnvConfig.from_kwargs(**kwargs)
+    if cfg.render_mode is not None:
+        raise ValueError(f"render_mode must be None for vector_env, got {cfg.render_mode!r}")
+    return cfg
+
+
+def world_mask(mask: Any, n: int, what: str = "step() argument active") -> np.ndarray:
+    """``mask`` checked as a bool array of shape (n,)."""
+    arr = np.asarray(mask)
+    if arr.shape != (n,) or arr.dtype != bool:
+        raise ValueError(
+            f"{what} must be a bool array of shape ({n},), got {arr.dtype} {arr.shape}"
+        )
+    return arr
+
+
+def world_seeds(seed: Any, n: int) -> list[int | None]:
+    """Each world's seed of ``reset(seed=...)``: None, an int s (world i gets s + i) or n
+    entries (ints or None)."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, Sequence) and not isinstance(seed, str | bytes):
+        if len(seed) != n:
+            raise ValueError(f"reset() argument seed: {len(seed)} seeds for {n} worlds")
+        for s in seed:
+            if s is not None:
+                check_seed(s, "reset() argument seed: ")
+        return [None if s is None else int(s) for s in seed]
+    check_seed(seed, "reset() argument ")
+    return [int(seed) + i for i in range(n)]
+
+
+def world_options(options: Any, n: int) -> list[dict | None]:
+    """Each world's ``reset`` options: one for every world, or n of them."""
+    if isinstance(options, Sequence) and not isinstance(options, str | bytes):
+        if len(options) != n:
+            raise ValueError(f"reset() argument options: {len(options)} entries for {n} worlds")
+        return list(options)
+    return [options] * n
 
 
 def _stack_infos(rows: list[dict[str, Any]]) -> dict[str, np.ndarray]:

@@ -81,7 +81,14 @@ from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs.infos import INFO_KEYS
 from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv
 from hetswarm_marl.envs.vector.batch import validate_actions
-from hetswarm_marl.envs.vector.env import HetSwarmVectorEnv
+from hetswarm_marl.envs.vector.env import (
+    HetSwarmVectorEnv,
+    checked_num_envs,
+    vector_config,
+    world_mask,
+    world_options,
+    world_seeds,
+)
 
 log = logging.getLogger(__name__)
 
@@ -213,10 +220,7 @@ class SubprocVectorEnv:
         self._conns: list[Connection] = []
         self._procs: list[Any] = []
         self.exitcodes: list[int | None] = []  # once close() joined them (0: exited when asked)
-        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs}")
+        num_envs = checked_num_envs(num_envs)
         if isinstance(num_workers, bool) or not isinstance(num_workers, int | np.integer):
             raise ValueError(f"num_workers must be an integer >= 1, got {num_workers!r}")
         if not 1 <= num_workers <= num_envs:
@@ -225,14 +229,8 @@ class SubprocVectorEnv:
             )
         if start_method not in START_METHODS:
             raise ValueError(f"start_method must be one of {START_METHODS}, got {start_method!r}")
-        if config is not None and kwargs:
-            raise TypeError("pass either an EnvConfig or keyword arguments, not both")
-        self.config = config if config is not None else EnvConfig.from_kwargs(**kwargs)
-        if self.config.render_mode is not None:
-            raise ValueError(
-                f"render_mode must be None for vector_env, got {self.config.render_mode!r}"
-            )
-        self.num_envs, self.num_workers = int(num_envs), int(num_workers)
+        self.config = vector_config(config, kwargs)
+        self.num_envs, self.num_workers = num_envs, int(num_workers)
         self.start_method = start_method
         self.template = HetSwarmParallelEnv(self.config)  # never reset: no PyBullet client
         t = self.template
@@ -324,8 +322,7 @@ class SubprocVectorEnv:
     ) -> tuple[Obs, Infos]:
         """Reset every world (``seed`` and ``options`` as ``HetSwarmVectorEnv.reset``)."""
         self._check_usable()
-        seeds = HetSwarmVectorEnv._seeds(self, seed)
-        opts = HetSwarmVectorEnv._options(self, options)
+        seeds, opts = world_seeds(seed, self.num_envs), world_options(options, self.num_envs)
         msgs = [("reset", (seeds[b.start : b.stop], opts[b.start : b.stop])) for b in self.blocks]
         blobs = self._pickle(msgs, "reset() argument options")
         self._needs_reset = True
@@ -343,9 +340,8 @@ class SubprocVectorEnv:
         self._check_usable()
         if self._needs_reset:
             raise RuntimeError("reset_worlds() called before reset(); call reset()")
-        mask = HetSwarmVectorEnv._mask(self, mask, "reset_worlds() argument mask")
-        seeds = HetSwarmVectorEnv._seeds(self, seed)
-        opts = HetSwarmVectorEnv._options(self, options)
+        mask = world_mask(mask, self.num_envs, "reset_worlds() argument mask")
+        seeds, opts = world_seeds(seed, self.num_envs), world_options(options, self.num_envs)
         msgs = [
             (
                 "reset_worlds",
@@ -365,7 +361,7 @@ class SubprocVectorEnv:
             raise RuntimeError("step() called before reset(); call reset()")
         acts = validate_actions(actions, self.possible_agents, self.template, self.num_envs)
         if active is not None:
-            active = HetSwarmVectorEnv._mask(self, active)
+            active = world_mask(active, self.num_envs)
         ask = self.autoreset_options is not None
         msgs = []
         for b in self.blocks:
