@@ -54,7 +54,10 @@ from agents.residual.threat_view import ThreatView
 
 log = logging.getLogger(__name__)
 
-ALGOS = ("ppo", "sac", "td3")
+ALGOS = ("ppo", "sac", "td3", "recurrent_ppo")
+RECURRENT = "recurrent_ppo"
+"""sb3-contrib's ``RecurrentPPO`` (``MlpLstmPolicy``): an LSTM before the actor's and the
+critic's MLPs, whose state the deployed ``SB3Policy`` carries from decision to decision."""
 MODES = ("replace", "residual")
 CONFIG_NAME = "config.yaml"
 MODEL_NAME = "model.zip"
@@ -90,9 +93,16 @@ STRUCTURAL_KWARGS = (
     "squash_output",
     "clip_mean",
     "share_features_extractor",
+    "shared_lstm",
 )
 """``policy_kwargs`` (plain values) passed on to the rebuilt policy."""
-CHECKED_KWARGS = ("net_arch", "n_critics")
+CHECKED_KWARGS = (
+    "net_arch",
+    "n_critics",
+    "lstm_hidden_size",
+    "n_lstm_layers",
+    "enable_critic_lstm",
+)
 """``policy_kwargs`` read from the weights and checked against the config."""
 IGNORED_KWARGS = ("log_std_init", "ortho_init", "optimizer_kwargs", "normalize_images")
 """``policy_kwargs`` that only shape the initial weights or training (overwritten by the
@@ -100,9 +110,11 @@ loaded weights)."""
 
 
 def algo_class(name: str) -> type:
-    """The SB3 class of ``name`` (ppo, sac, td3)."""
+    """The SB3 class of ``name`` (ppo, sac, td3; recurrent_ppo from sb3-contrib)."""
     from stable_baselines3 import PPO, SAC, TD3
 
+    if name == RECURRENT:
+        return _contrib().RecurrentPPO
     classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
     if name not in classes:
         raise ValueError(f"unknown algorithm {name!r}; valid: {list(ALGOS)}")
@@ -110,15 +122,38 @@ def algo_class(name: str) -> type:
 
 
 def policy_class(name: str) -> type:
-    """The SB3 policy class that ``name``'s ``MlpPolicy`` means."""
+    """The SB3 policy class that ``name``'s ``MlpPolicy`` (``MlpLstmPolicy``) means."""
     from stable_baselines3.common.policies import ActorCriticPolicy
     from stable_baselines3.sac.policies import SACPolicy
     from stable_baselines3.td3.policies import TD3Policy
 
+    if name == RECURRENT:
+        return _contrib().common.recurrent.policies.RecurrentActorCriticPolicy
     classes = {"ppo": ActorCriticPolicy, "sac": SACPolicy, "td3": TD3Policy}
     if name not in classes:
         raise ValueError(f"unknown algorithm {name!r}; valid: {list(ALGOS)}")
     return classes[name]
+
+
+OFF_POLICY = ("sac", "td3")
+"""Algorithms with a replay buffer (saved beside their checkpoints)."""
+ON_POLICY = ("ppo", RECURRENT)
+
+
+def policy_alias(name: str) -> str:
+    """The name of ``name``'s MLP policy in SB3's constructors."""
+    return "MlpLstmPolicy" if name == RECURRENT else "MlpPolicy"
+
+
+def _contrib() -> Any:
+    try:
+        import sb3_contrib
+        import sb3_contrib.common.recurrent.policies  # noqa: F401
+    except ImportError as exc:
+        raise ValueError(
+            f"algorithm {RECURRENT!r} needs sb3-contrib (pip install -e '.[train]')"
+        ) from exc
+    return sb3_contrib
 
 
 def expert_digest() -> str:
@@ -200,7 +235,9 @@ class SB3Policy(HeldPolicy):
     its observations (``ObsStats``, a ``VecNormalize`` while training, or None). With
     ``history`` > 1 it decides on ``history`` of its decision observations, ``history_stride``
     decisions apart, stacked as ``agents.imitation.history`` describes (a model trained with
-    ``env.history`` and ``env.history_stride``)."""
+    ``env.history`` and ``env.history_stride``). A recurrent network (``recurrent_ppo``)
+    carries its LSTM state from one decision to the next; ``reset`` (an episode start) zeroes
+    it."""
 
     def __init__(
         self,
@@ -214,6 +251,9 @@ class SB3Policy(HeldPolicy):
         self.model = model
         self.stats = stats
         self.history = FrameHistory(history, history_stride)
+        self.recurrent = is_recurrent(model)
+        self.lstm_state: tuple[np.ndarray, np.ndarray] | None = None
+        """The LSTM's (hidden, cell) state after the last decision (None: zeros)."""
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         if self.stats is None or not getattr(self.stats, "norm_obs", False):
@@ -221,9 +261,14 @@ class SB3Policy(HeldPolicy):
         return self.stats.normalize_obs(obs).astype(np.float32)
 
     def decide(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        """One decision on one observation (no hold, no state)."""
+        """One decision on one observation (no hold; a recurrent network's state moves on)."""
         obs = self.normalize(np.asarray(observation, dtype=np.float32))
-        act, _ = self.model.predict(obs, deterministic=deterministic)
+        if self.recurrent:
+            act, self.lstm_state = self.model.predict(
+                obs, state=self.lstm_state, deterministic=deterministic
+            )
+        else:
+            act, _ = self.model.predict(obs, deterministic=deterministic)
         return np.clip(np.asarray(act, dtype=np.float32), -1.0, 1.0)
 
     def predict(
@@ -242,6 +287,13 @@ class SB3Policy(HeldPolicy):
     def reset(self) -> None:
         self._forget()
         self.history.reset()
+        self.lstm_state = None
+
+
+def is_recurrent(model: Any) -> bool:
+    """Whether ``model`` (an SB3 model or policy) is a recurrent (LSTM) one."""
+    policy = getattr(model, "policy", model)
+    return getattr(policy, "lstm_actor", None) is not None
 
 
 def read_config(path: Path) -> dict[str, Any]:
@@ -341,7 +393,8 @@ def _linear(state: dict[str, Any], key: str) -> list[tuple[int, int]]:
 def network_shape(algo: str, state: dict[str, Any]) -> dict[str, Any]:
     """Observation size, action size, hidden widths (actor, critic) and critic count that the
     weights of an SB3 ``MlpPolicy`` of ``algo`` imply; ValueError if they are not one."""
-    if algo == "ppo":
+    lstm = _lstm_shape(state) if algo == RECURRENT else None
+    if algo in ON_POLICY:
         actor = _linears(state, "mlp_extractor.policy_net") + _linear(state, "action_net.weight")
         critic = [o for o, _ in _linears(state, "mlp_extractor.value_net")]
         n_critics = None
@@ -350,21 +403,37 @@ def network_shape(algo: str, state: dict[str, Any]) -> dict[str, Any]:
         actor = _linears(state, "actor.latent_pi" if algo == "sac" else "actor.mu") + head
         critic = [o for o, _ in _linears(state, "critic.qf0")][:-1]
         n_critics = len({m.group(1) for k in state if (m := re.match(r"critic\.qf(\d+)\.", k))})
-    if not actor:
-        raise ValueError(f"the weights are not those of an SB3 {algo} MlpPolicy")
+    if not actor or (algo == RECURRENT and lstm is None):
+        raise ValueError(f"the weights are not those of an SB3 {algo} {policy_alias(algo)}")
     return {
-        "obs_dim": actor[0][1],
+        "obs_dim": actor[0][1] if lstm is None else lstm["obs_dim"],
         "act_dim": actor[-1][0],
         "pi": [o for o, _ in actor[:-1]],
         "critic": critic,
         "n_critics": n_critics,
+        "lstm": lstm,
+    }
+
+
+def _lstm_shape(state: dict[str, Any]) -> dict[str, Any] | None:
+    """Input size, hidden size, layers and critic LSTM of a ``RecurrentActorCriticPolicy``'s
+    weights (``lstm_actor.weight_ih_l<k>``: (4 * hidden, input)); None if there is none."""
+    first = state.get("lstm_actor.weight_ih_l0")
+    if first is None or first.ndim != 2 or first.shape[0] % 4:
+        return None
+    layers = sum(1 for k in state if re.fullmatch(r"lstm_actor\.weight_ih_l\d+", k))
+    return {
+        "obs_dim": int(first.shape[1]),
+        "lstm_hidden_size": int(first.shape[0] // 4),
+        "n_lstm_layers": layers,
+        "enable_critic_lstm": "lstm_critic.weight_ih_l0" in state,
     }
 
 
 def _arch_dict(algo: str, net_arch: Any) -> dict[str, list] | None:
     """``net_arch`` (list or dict) in dict form: ``{pi, vf}`` (PPO) or ``{pi, qf}``; None if
     it is neither."""
-    other = "vf" if algo == "ppo" else "qf"
+    other = "vf" if algo in ON_POLICY else "qf"
     if isinstance(net_arch, dict):
         parts = {"pi": net_arch.get("pi", []), other: net_arch.get(other, [])}
         return parts if all(isinstance(v, list) for v in parts.values()) else None
@@ -374,7 +443,7 @@ def _arch_dict(algo: str, net_arch: Any) -> dict[str, list] | None:
 def _checked(given: dict, algo: str, shape: dict[str, Any], where: Path) -> dict[str, Any]:
     """``net_arch`` and ``n_critics`` as the weights have them; ValueError if the config
     records others."""
-    other = "vf" if algo == "ppo" else "qf"
+    other = "vf" if algo in ON_POLICY else "qf"
     arch = {"pi": shape["pi"], other: shape["critic"]}
     if "net_arch" in given and _arch_dict(algo, given["net_arch"]) != arch:
         raise ValueError(
@@ -389,6 +458,15 @@ def _checked(given: dict, algo: str, shape: dict[str, Any], where: Path) -> dict
     out: dict[str, Any] = {"net_arch": arch["pi"] if arch["pi"] == arch[other] else arch}
     if shape["n_critics"] is not None:
         out["n_critics"] = shape["n_critics"]
+    for key, value in (shape["lstm"] or {}).items():
+        if key == "obs_dim":
+            continue
+        if key in given and given[key] != value:
+            raise ValueError(
+                f"{where}: hyper.policy_kwargs.{key} {given[key]!r:.40} does not match the "
+                f"weights in {MODEL_NAME} ({value!r})"
+            )
+        out[key] = value
     return out
 
 
@@ -413,7 +491,7 @@ def policy_kwargs(cfg: dict, algo: str, shape: dict[str, Any], where: Path) -> d
             f"{where}: hyper.policy_kwargs {unknown} cannot be rebuilt without unpickling; "
             f"load with allow_pickle=True ({ALLOW_PICKLE_ENV}=1) if you trust the folder"
         )
-    if algo == "ppo":
+    if algo in ON_POLICY:
         flags["ortho_init"] = False  # the weights are overwritten anyway
     return out | flags
 

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import torch
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
 from agents.sb3 import MODEL_NAME, STATS_NAME, policy_from_config, save_stats
@@ -74,6 +75,52 @@ class WallClockLimit(BaseCallback):
             return True
         log.info("wall-clock budget reached at %d steps; finishing the run", self.num_timesteps)
         return False
+
+
+class CriticWarmup(BaseCallback):
+    """PPO with its actor frozen (weights, action std, a recurrent actor's LSTM) until
+    ``steps`` learner decisions: the updates of that phase fit only the value function.
+    Decided at each rollout's end, from the model's own step count, so a resumed run stays
+    in or past the phase alike."""
+
+    def __init__(self, steps: int):
+        super().__init__()
+        self.steps = steps
+        self.frozen: bool | None = None
+
+    def actor_parameters(self) -> list[Any]:
+        policy = self.model.policy
+        params = list(policy.mlp_extractor.policy_net.parameters())
+        params += list(policy.action_net.parameters())
+        if getattr(policy, "lstm_actor", None) is not None:  # recurrent_ppo
+            params += list(policy.lstm_actor.parameters())
+        if isinstance(getattr(policy, "log_std", None), torch.nn.Parameter):
+            params.append(policy.log_std)
+        return params
+
+    def _set_frozen(self, frozen: bool) -> None:
+        if frozen == self.frozen:
+            return
+        for param in self.actor_parameters():
+            param.requires_grad_(not frozen)
+        self.frozen = frozen
+        log.info(
+            "critic warm-up: actor %s at %d steps",
+            "frozen" if frozen else "released",
+            self.model.num_timesteps,
+        )
+
+    def _on_training_start(self) -> None:
+        self._set_frozen(self.model.num_timesteps < self.steps)
+
+    def _on_rollout_end(self) -> None:
+        self._set_frozen(self.model.num_timesteps < self.steps)
+
+    def _on_training_end(self) -> None:
+        self._set_frozen(False)
+
+    def _on_step(self) -> bool:
+        return True
 
 
 def previous_best(path: Path) -> tuple[float, float] | None:

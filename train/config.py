@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.residual.gate import GateParams
-from agents.sb3 import ALGOS, MODES
+from agents.sb3 import ALGOS, MODES, ON_POLICY
 from hetswarm_marl.config import RewardConfig, read_data_file
 from train.hyper import check_hyper
 
@@ -22,17 +22,24 @@ LEARNERS = ("drone_0", "rover_0")
 FEATURES = ("full", "threat")
 SUITES = ("failure", "paper-dynamic", "smoke")
 
+PPO_HYPER: dict[str, Any] = {
+    "learning_rate": 3e-4,
+    "n_steps": 2048,
+    "batch_size": 256,
+    "n_epochs": 5,
+    "gamma": 0.99,
+    "gae_lambda": 0.95,
+    "clip_range": 0.2,
+    "ent_coef": 0.0,
+    "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0},
+}
+"""PPO's defaults (recurrent_ppo's too, with an LSTM)."""
+
 DEFAULT_HYPER: dict[str, dict[str, Any]] = {
-    "ppo": {
-        "learning_rate": 3e-4,
-        "n_steps": 2048,
-        "batch_size": 256,
-        "n_epochs": 5,
-        "gamma": 0.99,
-        "gae_lambda": 0.95,
-        "clip_range": 0.2,
-        "ent_coef": 0.0,
-        "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0},
+    "ppo": PPO_HYPER,
+    "recurrent_ppo": {
+        **PPO_HYPER,
+        "policy_kwargs": {"net_arch": [64, 64], "lstm_hidden_size": 64, "log_std_init": -1.0},
     },
     "sac": {
         "learning_rate": 3e-4,
@@ -231,6 +238,10 @@ class TrainConfig:
     init_from: str | None = None
     """A replace model folder (e.g. a clone from ``python -m train.imitate``) whose policy
     weights and observation statistics start a fresh run (``agents.imitation.warm_start``)."""
+    critic_warmup: int = 0
+    """PPO: learner decisions during which only the value function learns (the actor's
+    weights and action std are frozen), so the first policy updates of a run started from
+    ``init_from`` use a value function fitted to the clone instead of a random one."""
     num_envs: int = 1
     """Worlds stepped together: 1 is one env behind SB3's ``DummyVecEnv``; N > 1 is a
     ``hetswarm_marl.vector_env`` of N worlds with the partners (and a residual's base)
@@ -254,6 +265,7 @@ class TrainConfig:
         _one_of(self.suite, SUITES, "suite")
         for name in ("steps", "checkpoint_every", "torch_threads", "num_envs", "num_workers"):
             _positive_int(getattr(self, name), name)
+        self._check_critic_warmup()
         if self.num_workers > self.num_envs:
             raise ValueError(
                 f"num_workers must be <= num_envs ({self.num_envs}): each worker process steps "
@@ -285,6 +297,14 @@ class TrainConfig:
             not isinstance(self.init_from, str) or not Path(self.init_from).exists()
         ):
             raise ValueError(f"init_from: no model folder at {_short(self.init_from)}")
+
+    def _check_critic_warmup(self) -> None:
+        if not _is_int(self.critic_warmup) or self.critic_warmup < 0:
+            raise ValueError(
+                f"critic_warmup must be an integer >= 0, got {_short(self.critic_warmup)}"
+            )
+        if self.critic_warmup and self.algo not in ON_POLICY:
+            raise ValueError(f"critic_warmup is for ppo (its value network), not {self.algo}")
 
     def _check_num_envs(self) -> None:
         if self.num_envs == 1:

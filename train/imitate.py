@@ -13,10 +13,13 @@ The learner's policy is an SB3 ``MlpPolicy`` (PPO's by default) on a frame stack
 every ``--action-repeat`` env steps: frames ``--action-repeat * --history-stride`` env steps
 apart, so a stack spans ``(history - 1) * history_stride`` decisions
 (``agents.imitation.history``; both default to the dataset's suggestion, a stride of 1 for a
-dataset that records none). It is cloned on every step of the demonstrations
-(``agents.imitation.bc``), then each DAgger round rolls it out on fresh training layouts of the
-dataset's suite with the expert relabelling every decision (``agents.imitation.dagger``) and
-retrains on the aggregate.
+dataset that records none). ``--algo recurrent_ppo`` (sb3-contrib's ``RecurrentPPO``) gives it
+an LSTM (``--lstm-hidden``) before those layers, which carries state over the episode as the
+stateful expert does; it is cloned on the demonstrations as sequences of decisions, through
+windows of ``--seq-len`` decisions (``agents.imitation.sequences``). It is cloned on every step
+of the demonstrations (``agents.imitation.bc``), then each DAgger round rolls it out on fresh
+training layouts of the dataset's suite with the expert relabelling every decision
+(``agents.imitation.dagger``) and retrains on the aggregate.
 
 ``--out`` is a model folder (``config.yaml`` with ``env.history`` and ``env.history_stride``,
 ``model.zip``, ``vecnormalize.npz``) that ``agents.sb3.load_policy`` and ``python -m eval
@@ -54,13 +57,13 @@ from agents.imitation.data import (
     open_dataset,
 )
 from agents.imitation.history import check_history, stacked_space
-from agents.sb3 import CONFIG_NAME, MODEL_NAME, STATS_NAME
+from agents.sb3 import CONFIG_NAME, MODEL_NAME, RECURRENT, STATS_NAME
 from train.collect import DEFAULT_ROOT, make_view
 from train.config import LEARNERS, EnvSection, TrainConfig
 
 log = logging.getLogger("train.imitate")
 
-ALGOS = ("ppo", "sac")
+ALGOS = ("ppo", "sac", "recurrent_ppo")
 SUMMARY_NAME = "imitation.json"
 
 
@@ -80,6 +83,8 @@ class Plan:
     """Decisions between the stacked frames."""
     action_repeat: int
     net_arch: list[int]
+    lstm_hidden: int
+    """Hidden size of a ``recurrent_ppo`` learner's LSTM (unused otherwise)."""
     seed: int
     bc: BCConfig
     retrain: BCConfig
@@ -106,6 +111,15 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--action-repeat", type=int, default=EnvSection.action_repeat)
     p.add_argument("--net-arch", default="64,64", help="hidden widths, e.g. 256,256")
+    p.add_argument(
+        "--lstm-hidden", type=int, default=128, help="recurrent_ppo: the LSTM's hidden size"
+    )
+    p.add_argument(
+        "--seq-len",
+        type=int,
+        default=64,
+        help="recurrent_ppo: decisions per training sequence (back-propagation through time)",
+    )
     p.add_argument("--epochs", type=int, default=20, help="BC epochs on the demonstrations")
     p.add_argument("--batch-size", type=int, default=256)
     p.add_argument("--lr", type=float, default=1e-3)
@@ -147,7 +161,9 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
     stride = info.get("history_stride", 1) if args.history_stride is None else args.history_stride
     stride = check_history(stride, "--history-stride")
     repeat = check_history(args.action_repeat, "--action-repeat")
-    bc = BCConfig(args.epochs, args.batch_size, args.lr, args.loss, seed=args.seed)
+    bc = BCConfig(
+        args.epochs, args.batch_size, args.lr, args.loss, seed=args.seed, seq_len=args.seq_len
+    )
     return Plan(
         dataset=args.dataset,
         data_root=Path(args.data_root),
@@ -160,6 +176,7 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
         history_stride=stride,
         action_repeat=repeat,
         net_arch=_net_arch(args.net_arch),
+        lstm_hidden=check_history(args.lstm_hidden, "--lstm-hidden"),
         seed=args.seed,
         bc=bc,
         retrain=dataclasses.replace(bc, epochs=args.dagger_epochs),
@@ -182,13 +199,21 @@ def model_config(plan: Plan, folder: Path) -> dict[str, Any]:
         suite=plan.suite,
         seed=plan.seed,
         out=str(folder),
-        hyper={"policy_kwargs": {"net_arch": list(plan.net_arch)}},
+        hyper={"policy_kwargs": network_kwargs(plan)},
         env=EnvSection(action_repeat=plan.action_repeat),
     )
     data = cfg.to_dict() | record()
     data["env"]["history"] = plan.history
     data["env"]["history_stride"] = plan.history_stride
     return data
+
+
+def network_kwargs(plan: Plan) -> dict[str, Any]:
+    """The learner's ``policy_kwargs`` that shape its network."""
+    kwargs: dict[str, Any] = {"net_arch": list(plan.net_arch)}
+    if plan.algo == RECURRENT:
+        kwargs["lstm_hidden_size"] = plan.lstm_hidden
+    return kwargs
 
 
 def save_stage(model: Any, stats: Any, count: float, plan: Plan, folder: Path) -> None:
@@ -203,17 +228,17 @@ def save_stage(model: Any, stats: Any, count: float, plan: Plan, folder: Path) -
 def clone(plan: Plan, demos: Demonstrations, obs_space: Any, act_space: Any) -> tuple:
     """(model, statistics, count, record) of behaviour cloning on ``demos``."""
     hyper = TrainConfig(algo=plan.algo).hyperparameters()
-    hyper["policy_kwargs"] = {**hyper.get("policy_kwargs", {}), "net_arch": list(plan.net_arch)}
+    hyper["policy_kwargs"] = {**hyper.get("policy_kwargs", {}), **network_kwargs(plan)}
     model = make_model(plan.algo, obs_space, act_space, hyper, plan.seed)
     stats, count = observation_stats(demos.observations)
     normalised = stats.normalize_obs(demos.observations)
-    before = action_mse(model.policy, normalised, demos.actions)
-    losses = behaviour_clone(model.policy, normalised, demos.actions, plan.bc)
+    before = action_mse(model.policy, normalised, demos.actions, demos.starts)
+    losses = behaviour_clone(model.policy, normalised, demos.actions, plan.bc, demos.starts)
     record = {
         "stage": "bc",
         "samples": len(demos),
         "mse_untrained": before,
-        "mse_after": action_mse(model.policy, normalised, demos.actions),
+        "mse_after": action_mse(model.policy, normalised, demos.actions, demos.starts),
         "losses": losses,
     }
     log.info("bc on %d pairs: action mse %.4f -> %.4f", len(demos), before, record["mse_after"])
@@ -223,7 +248,12 @@ def clone(plan: Plan, demos: Demonstrations, obs_space: Any, act_space: Any) -> 
 def imitate(plan: Plan) -> list[dict[str, Any]]:
     """BC then DAgger as planned; writes ``plan.out`` and returns the stage records."""
     demos, _ = load_demonstrations(
-        plan.dataset, plan.data_root, plan.history, plan.action_repeat, plan.history_stride
+        plan.dataset,
+        plan.data_root,
+        plan.history,
+        plan.action_repeat,
+        plan.history_stride,
+        sequences=plan.algo == RECURRENT,
     )
     view, expert = make_view(plan.learner, plan.suite, plan.time_limit_s)
     try:

@@ -9,8 +9,16 @@ from typing import Any
 
 import torch
 
-from agents.sb3 import MODEL_NAME, STATS_NAME, algo_class, expert_digest, stats_for
-from train.callbacks import Checkpoints, HeldOutEval, WallClockLimit, save_model
+from agents.sb3 import (
+    MODEL_NAME,
+    OFF_POLICY,
+    STATS_NAME,
+    algo_class,
+    expert_digest,
+    policy_alias,
+    stats_for,
+)
+from train.callbacks import Checkpoints, CriticWarmup, HeldOutEval, WallClockLimit, save_model
 from train.config import TrainConfig
 from train.envs import make_vec_env
 from train.rundir import RunPlan, plan_run, write_config
@@ -55,7 +63,12 @@ def build_model(plan: RunPlan, venv: Any) -> Any:
     cls = algo_class(cfg.algo)
     if plan.checkpoint is None:
         model = cls(
-            "MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **cfg.hyperparameters()
+            policy_alias(cfg.algo),
+            venv,
+            seed=cfg.seed,
+            device="cpu",
+            verbose=0,
+            **cfg.hyperparameters(),
         )
         if cfg.mode == "residual" and cfg.residual.zero_init:
             zero_last_layer(model)
@@ -77,7 +90,7 @@ def build_model(plan: RunPlan, venv: Any) -> Any:
     buffer = plan.checkpoint.with_name(
         plan.checkpoint.name.replace("ckpt_", "ckpt_replay_buffer_").replace(".zip", ".pkl")
     )
-    if cfg.algo != "ppo" and buffer.is_file():
+    if cfg.algo in OFF_POLICY and buffer.is_file():
         model.load_replay_buffer(str(buffer))
     log.info("resuming %s from %s at %d steps", plan.out, plan.checkpoint, model.num_timesteps)
     return model
@@ -111,11 +124,13 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             cfg.checkpoint_every,
             str(out / "checkpoints"),
             name_prefix="ckpt",
-            save_replay_buffer=cfg.algo != "ppo",
+            save_replay_buffer=cfg.algo in OFF_POLICY,
             save_vecnormalize=True,
         ),
         evaluator,
     ]
+    if cfg.critic_warmup:
+        callbacks.append(CriticWarmup(cfg.critic_warmup))
     if cfg.max_minutes is not None:
         callbacks.append(WallClockLimit(cfg.max_minutes))
     model.learn(
@@ -134,7 +149,7 @@ def finish(model: Any, venv: Any, out: Path, cfg: TrainConfig, evaluator: HeldOu
     n = model.num_timesteps
     ckpt = out / "checkpoints"
     save_model(model, ckpt / f"ckpt_{n}_steps.zip", venv, ckpt / f"ckpt_vecnormalize_{n}_steps.npz")
-    if cfg.algo != "ppo":
+    if cfg.algo in OFF_POLICY:
         model.save_replay_buffer(str(out / "checkpoints" / f"ckpt_replay_buffer_{n}_steps.pkl"))
     if cfg.eval.every:
         evaluator.num_timesteps = n

@@ -96,8 +96,10 @@ class BatchedDronePolicy:
 
     # ------------------------------------------------------------------ APF
     def _act(self, vals: np.ndarray, st: dict[str, np.ndarray]) -> np.ndarray:
-        p = self.params
-        gx, gy, gz = (vals[:, self._goal + k] for k in range(3))
+        if not len(vals):  # no rows asked for
+            return np.zeros((0, 3))
+        p, g = self.params, self._goal
+        gx, gy, gz = vals[:, g], vals[:, g + 1], vals[:, g + 2]
         dg = ex.hypot(gx, gy)
         ax, ay = _attraction(gx, gy, dg, p)
         rx, ry = self._obstacle_repulsion(vals, p)
@@ -113,28 +115,34 @@ class BatchedDronePolicy:
             s = p.force_clip / n[over]
             fx[over], fy[over] = fx[over] * s, fy[over] * s
         gain = p.cruise_speed / p.k_att
-        vx, vy = fx * gain, fy * gain
-        climb = gz > p.climb_first_m
-        vx[climb], vy[climb] = 0.0, 0.0
         out = np.empty((vals.shape[0], 3))
-        out[:, 0], out[:, 1], out[:, 2] = (
-            vx / self._vmax_xy,
-            vy / self._vmax_xy,
-            (p.kz * gz) / self._vmax_z,
-        )
-        return np.where(out < -1.0, -1.0, np.where(out > 1.0, 1.0, out))
+        np.multiply(fx, gain, out=out[:, 0])
+        np.multiply(fy, gain, out=out[:, 1])
+        climb = gz > p.climb_first_m
+        if climb.any():
+            out[climb, :2] = 0.0
+        out[:, :2] /= self._vmax_xy
+        np.multiply(gz, p.kz, out=out[:, 2])
+        out[:, 2] /= self._vmax_z
+        return np.maximum(np.minimum(out, 1.0, out=out), -1.0, out=out)
 
     def _obstacle_repulsion(self, vals: np.ndarray, p: APFParams) -> tuple[np.ndarray, ...]:
-        """``apf.obstacle_repulsion``: entries nearest first, the first invalid one ends it."""
+        """``apf.obstacle_repulsion``: entries nearest first, the first invalid one ends it;
+        only entries within ``d_safe`` (the others exert no force) are worked out."""
         start, stop, shape = self._obs
         c = self._ocols
         table = vals[:, start:stop].reshape(-1, shape[0], c.stride)
         dist = table[..., c["dist"]]
-        mag = _magnitude(dist, p)
-        live = np.cumprod(table[..., c["valid"]] >= 0.5, axis=1, dtype=bool) & (mag != 0.0)
-        nx, ny = table[..., c["near_dx"]], table[..., c["near_dy"]]
-        mag = np.where(dist < 0.0, -mag, mag)
-        return _accumulate(live, mag, nx, ny, nx, ny)
+        near = dist <= p.d_safe
+        if not near.any():
+            return np.zeros(len(vals)), np.zeros(len(vals))
+        live = np.logical_and.accumulate(table[..., c["valid"]] >= 0.5, axis=1) & near
+        rows, cols = np.nonzero(live)
+        d = dist[rows, cols]
+        mag = _magnitude(d, p)
+        mag = np.where(d < 0.0, -mag, mag)
+        nx, ny = table[rows, cols, c["near_dx"]], table[rows, cols, c["near_dy"]]
+        return _accumulate(len(vals), rows, cols, mag, nx, ny, nx, ny)
 
     def _mate_repulsion(self, vals: np.ndarray, p: APFParams) -> tuple[np.ndarray, ...]:
         """``apf.mate_repulsion``: other drones as spheres of ``mate_radius``."""
@@ -147,7 +155,17 @@ class BatchedDronePolicy:
         dx, dy, dz = table[..., c["dx"]], table[..., c["dy"]], table[..., c["dz"]]
         r = np.sqrt((dx * dx + dy * dy) + dz * dz)
         mag = _magnitude(r - p.mate_radius, p)
-        return _accumulate(valid & (mag != 0.0), mag, dx, dy, dx, dy)
+        rows, cols = np.nonzero(valid)
+        return _accumulate(
+            len(vals),
+            rows,
+            cols,
+            mag[rows, cols],
+            dx[rows, cols],
+            dy[rows, cols],
+            dx[rows, cols],
+            dy[rows, cols],
+        )
 
 
 def _escape(st: dict, p: APFParams, dt: float, dg, rx, ry, ax, ay) -> tuple[np.ndarray, ...]:
@@ -156,9 +174,14 @@ def _escape(st: dict, p: APFParams, dt: float, dg, rx, ry, ax, ay) -> tuple[np.n
     progress = dg < ref_dist - p.stall_progress_m
     np.copyto(ref_dist, dg, where=progress)
     ref_age += dt
-    ref_age[progress] = 0.0
+    np.copyto(ref_age, 0.0, where=progress)
+    tx, ty = np.zeros(len(dg)), np.zeros(len(dg))
+    idle = hold <= 0.0
+    due = idle & (ref_age >= p.stall_window_s)
+    if idle.all() and not due.any():  # no row engages or holds: no force, no hypot
+        return tx, ty
     rn = ex.hypot(rx, ry)
-    engage = (hold <= 0.0) & (ref_age >= p.stall_window_s) & (rn > 1e-6)
+    engage = due & (rn > 1e-6)
     if engage.any():
         cross = rx[engage] * ay[engage] - ry[engage] * ax[engage]
         side[engage] = np.where(cross >= 0.0, 1.0, -1.0)
@@ -166,7 +189,6 @@ def _escape(st: dict, p: APFParams, dt: float, dg, rx, ry, ax, ay) -> tuple[np.n
         ref_dist[engage] = dg[engage]
         ref_age[engage] = 0.0
     held = hold > 0.0
-    tx, ty = np.zeros_like(rx), np.zeros_like(ry)
     if not held.any():
         return tx, ty
     hold[held] -= dt
@@ -178,6 +200,10 @@ def _escape(st: dict, p: APFParams, dt: float, dg, rx, ry, ax, ay) -> tuple[np.n
 
 def _attraction(gx, gy, dg, p: APFParams) -> tuple[np.ndarray, np.ndarray]:
     """``apf.attraction`` for goal offsets with planar distances ``dg``."""
+    nearest = dg.min()
+    if nearest >= 1e-9 and nearest >= p.goal_slow_radius:  # every row: the plain pull
+        scale = p.k_att / dg
+        return gx * scale, gy * scale
     ok = dg >= 1e-9
     safe = np.where(ok, dg, 1.0)
     scale = p.k_att / safe
@@ -191,23 +217,27 @@ def _magnitude(d: np.ndarray, p: APFParams) -> np.ndarray:
     return np.where(d > p.d_safe, 0.0, p.k_rep * (1.0 / floor - 1.0 / p.d_safe))
 
 
-def _accumulate(live, mag, nx, ny, vx, vy) -> tuple[np.ndarray, np.ndarray]:
-    """``f -= mag * v / |n|`` over the table's entries in order, for the ``live`` entries whose
-    direction ``(nx, ny)`` is not degenerate (``math.hypot`` per live entry)."""
-    b = live.shape[0]
+def _accumulate(b, rows, cols, mag, nx, ny, vx, vy) -> tuple[np.ndarray, np.ndarray]:
+    """``f -= mag * v / |n|`` over the table entries ``(rows, cols)`` (row-major, as
+    ``np.nonzero`` gives them) in column order, skipping those of zero ``mag`` or degenerate
+    direction ``(nx, ny)`` (``math.hypot`` per entry); ``b`` rows."""
     fx, fy = np.zeros(b), np.zeros(b)
-    if not live.any():
+    keep = mag != 0.0
+    if not keep.any():
         return fx, fy
-    rows, cols = np.nonzero(live)
-    n = ex.hypot(nx[rows, cols], ny[rows, cols])
+    rows, cols, mag = rows[keep], cols[keep], mag[keep]
+    nx, ny, vx, vy = nx[keep], ny[keep], vx[keep], vy[keep]
+    n = ex.hypot(nx, ny)
     keep = n >= 1e-9
-    rows, cols, n = rows[keep], cols[keep], n[keep]
-    m = mag[rows, cols]
-    tx = np.zeros_like(mag)
-    ty = np.zeros_like(mag)
-    tx[rows, cols] = m * vx[rows, cols] / n
-    ty[rows, cols] = m * vy[rows, cols] / n
-    for k in range(int(cols.max()) + 1 if cols.size else 0):
+    rows, cols, n, mag, vx, vy = rows[keep], cols[keep], n[keep], mag[keep], vx[keep], vy[keep]
+    if not rows.size:
+        return fx, fy
+    width = int(cols.max()) + 1
+    tx = np.zeros((b, width))
+    ty = np.zeros((b, width))
+    tx[rows, cols] = mag * vx / n
+    ty[rows, cols] = mag * vy / n
+    for k in range(width):
         fx = fx - tx[:, k]
         fy = fy - ty[:, k]
     return fx, fy

@@ -5,10 +5,11 @@
 minibatch Adam: ``loss="mse"`` on the policy's deterministic action (PPO: the Gaussian's mean,
 SAC: ``tanh`` of it; the log-std is left as initialised, so an RL fine-tune still explores), or
 ``loss="nll"``, the negative log-likelihood of the expert's actions under the policy's action
-distribution (PPO, SAC; the log-std is learned too). Observations are normalised first, as
-``VecNormalize`` would (``observation_stats``, ``ObsStats.normalize_obs``), so the clone and its
-statistics form a model folder that ``agents.sb3.load_policy`` loads and that
-``python -m train --init-from`` fine-tunes.
+distribution (PPO, SAC; the log-std is learned too). A recurrent policy (sb3-contrib's
+``RecurrentPPO``) is cloned on sequences (``agents.imitation.sequences``). Observations are
+normalised first, as ``VecNormalize`` would (``observation_stats``,
+``ObsStats.normalize_obs``), so the clone and its statistics form a model folder that
+``agents.sb3.load_policy`` loads and that ``python -m train --init-from`` fine-tunes.
 
 ``make_model`` builds the SB3 model whose policy is cloned, on a spaces-only env, so the model
 saves as an ordinary SB3 zip.
@@ -27,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from agents.sb3 import ObsStats, algo_class, save_stats
+from agents.sb3 import ObsStats, algo_class, is_recurrent, policy_alias, save_stats
 
 log = logging.getLogger(__name__)
 
@@ -52,9 +53,12 @@ class BCConfig:
     seed: int = 0
     """Minibatch order."""
     torch_threads: int = 1
+    seq_len: int = 64
+    """Recurrent policies: decisions per training sequence (back-propagation through time
+    spans this many; the LSTM state at a sequence's start comes from the whole episode)."""
 
     def __post_init__(self) -> None:
-        for name in ("epochs", "batch_size", "torch_threads"):
+        for name in ("epochs", "batch_size", "torch_threads", "seq_len"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"bc.{name} must be an integer >= 1, got {value!r:.40}")
@@ -86,13 +90,15 @@ class SpacesEnv(gym.Env):
 def make_model(
     algo: str, observation_space: gym.Space, action_space: gym.Space, hyper: dict, seed: int
 ) -> Any:
-    """A fresh SB3 ``algo`` model (``MlpPolicy``, CPU) on these spaces; ``hyper``: its
-    constructor arguments (off-policy replay buffers are shrunk: nothing is stored)."""
+    """A fresh SB3 ``algo`` model (``MlpPolicy`` or ``MlpLstmPolicy``, CPU) on these spaces;
+    ``hyper``: its constructor arguments (off-policy replay buffers are shrunk: nothing is
+    stored)."""
     kwargs = dict(hyper)
-    if algo != "ppo":
+    if algo in ("sac", "td3"):
         kwargs["buffer_size"] = 1
     env = SpacesEnv(observation_space, action_space)
-    return algo_class(algo)("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **kwargs)
+    cls = algo_class(algo)
+    return cls(policy_alias(algo), env, seed=seed, device="cpu", verbose=0, **kwargs)
 
 
 def observation_stats(observations: np.ndarray) -> tuple[ObsStats, float]:
@@ -158,14 +164,23 @@ def _check_pairs(observations: np.ndarray, actions: np.ndarray, policy: Any) -> 
 
 
 def behaviour_clone(
-    policy: Any, observations: np.ndarray, actions: np.ndarray, cfg: BCConfig
+    policy: Any,
+    observations: np.ndarray,
+    actions: np.ndarray,
+    cfg: BCConfig,
+    starts: np.ndarray | None = None,
 ) -> list[float]:
     """Fit ``policy`` to (normalised observation, expert action) pairs; the mean loss of
-    each epoch. Deterministic for a given ``cfg.seed`` and initial policy."""
+    each epoch. Deterministic for a given ``cfg.seed`` and initial policy. A recurrent
+    policy needs the pairs as sequences: ``starts`` marks each one's first pair."""
     obs = np.asarray(observations, dtype=np.float32)
     act = np.asarray(actions, dtype=np.float32)
     _check_pairs(obs, act, policy)
     torch.set_num_threads(cfg.torch_threads)
+    if is_recurrent(policy):
+        from agents.imitation.sequences import clone_sequences
+
+        return clone_sequences(policy, obs, act, _needs_starts(starts, len(obs)), cfg)
     rng = np.random.default_rng(cfg.seed)
     obs_t, act_t = torch.as_tensor(obs), torch.as_tensor(act)
     params = [p for p in policy.parameters() if p.requires_grad]
@@ -189,13 +204,33 @@ def behaviour_clone(
     return losses
 
 
-def predict_actions(policy: Any, observations: np.ndarray) -> np.ndarray:
-    """Deterministic actions of ``policy`` on normalised observations, clipped to [-1, 1]."""
+def _needs_starts(starts: np.ndarray | None, n: int) -> np.ndarray:
+    if starts is None:
+        raise ValueError(
+            "a recurrent policy is cloned on sequences: the pairs need their episode starts "
+            "(load_demonstrations(..., sequences=True))"
+        )
+    return np.asarray(starts, bool).reshape(n)
+
+
+def predict_actions(
+    policy: Any, observations: np.ndarray, starts: np.ndarray | None = None
+) -> np.ndarray:
+    """Deterministic actions of ``policy`` on normalised observations, clipped to [-1, 1]
+    (a recurrent policy: on the sequences ``starts`` marks, its state carried along each)."""
+    obs = np.asarray(observations, np.float32)
+    if is_recurrent(policy):
+        from agents.imitation.sequences import sequence_actions
+
+        out = sequence_actions(policy, obs, _needs_starts(starts, len(obs)))
+        return np.clip(out, -1.0, 1.0)
     with torch.no_grad():
-        out = _policy_action(policy, torch.as_tensor(np.asarray(observations, np.float32)))
+        out = _policy_action(policy, torch.as_tensor(obs))
     return np.clip(out.numpy(), -1.0, 1.0)
 
 
-def action_mse(policy: Any, observations: np.ndarray, actions: np.ndarray) -> float:
+def action_mse(
+    policy: Any, observations: np.ndarray, actions: np.ndarray, starts: np.ndarray | None = None
+) -> float:
     """Mean squared difference between the policy's deterministic actions and ``actions``."""
-    return float(np.mean((predict_actions(policy, observations) - actions) ** 2))
+    return float(np.mean((predict_actions(policy, observations, starts) - actions) ** 2))

@@ -1,16 +1,18 @@
 """DAgger: the learner drives, the expert labels every state it visits, the clone is retrained.
 
 Each round rolls out episodes in the learner's raw single-agent view (``SingleAgentEnv``, one
-env step per call, partners inside the view). The learner decides every ``repeat`` env steps
-on its stack of ``history`` decision frames ``history_stride`` decisions apart
-(``FrameHistory``, as the deployed ``SB3Policy`` does) and its
-action is held in between; at each decision the expert takes over instead, until the next
-decision, with probability ``beta`` (``beta * beta_decay ** round``: mostly expert early, the
-learner alone later). The learner's own expert runs alongside on the raw observation at
-**every** env step, so its internal state (link hysteresis, escape timers) follows the
-trajectory actually driven; its action at each decision is the label. The labelled decisions
-are added to the data set and the policy is retrained on all of it (``behaviour_clone``,
-continuing from its current weights, with the observation statistics kept fixed).
+env step per call, partners inside the view). The learner decides every ``repeat`` env steps on
+its stack of ``history`` decision frames ``history_stride`` decisions apart (``FrameHistory``,
+as the deployed ``SB3Policy`` does) and its action is held in between; at each decision the
+expert takes over instead, until the next decision, with probability ``beta`` (``beta *
+beta_decay ** round``: mostly expert early, the learner alone later). The learner decides at
+every decision, even one the expert takes over, so a recurrent learner's state runs over the
+whole episode as it will when deployed; a round's pairs are then one sequence per episode. The
+learner's own expert runs alongside on the raw observation at **every** env step, so its
+internal state (link hysteresis, escape timers) follows the trajectory actually driven; its
+action at each decision is the label. The labelled decisions are added to the data set and the
+policy is retrained on all of it (``behaviour_clone``, continuing from its current weights,
+with the observation statistics kept fixed).
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ from typing import Any
 import numpy as np
 
 from agents.imitation.bc import BCConfig, action_mse, behaviour_clone, predict_actions
-from agents.imitation.data import Demonstrations
+from agents.imitation.data import Demonstrations, sequence_starts
 from agents.imitation.history import FrameHistory, check_history
+from agents.sb3 import is_recurrent
 
 log = logging.getLogger(__name__)
 
@@ -92,6 +95,8 @@ def relabelled_rollout(
     stack = FrameHistory(history, history_stride)
     obs, _ = env.reset(seed=seed)
     expert.reset()
+    if hasattr(act, "reset"):
+        act.reset()
     observations, labels = [], []
     held: np.ndarray | None = None
     by_expert, n_expert, info = False, 0, {}
@@ -103,23 +108,39 @@ def relabelled_rollout(
             labels.append(label)
             by_expert = bool(rng.random() < beta)
             n_expert += by_expert
-            held = None if by_expert else np.asarray(act(stacked), dtype=np.float32)
+            held = np.asarray(act(stacked), dtype=np.float32)  # (its state moves on too)
         obs, _, terminated, truncated, info = env.step(label if by_expert else held)
         if terminated or truncated:
             break
     else:
         raise RuntimeError(f"episode with seed {seed} ran past {MAX_EPISODE_STEPS} env steps")
-    pairs = Demonstrations(np.stack(observations), np.stack(labels))
+    pairs = Demonstrations(np.stack(observations), np.stack(labels), sequence_starts(len(labels)))
     return Rollout(pairs, bool(info.get("is_success", False)), n_expert, t + 1)
 
 
-def policy_actor(policy: Any, stats: Any) -> Callable[[np.ndarray], np.ndarray]:
-    """``stacked raw observation -> action`` of an SB3 policy with its ``ObsStats``."""
+class PolicyActor:
+    """``stacked raw observation -> action`` of an SB3 policy with its ``ObsStats``; a
+    recurrent policy's LSTM state is carried from call to call until ``reset``."""
 
-    def act(stacked: np.ndarray) -> np.ndarray:
-        return predict_actions(policy, stats.normalize_obs(stacked[None]))[0]
+    def __init__(self, policy: Any, stats: Any):
+        self.policy, self.stats = policy, stats
+        self.recurrent = is_recurrent(policy)
+        self.state: Any = None
 
-    return act
+    def reset(self) -> None:
+        self.state = None
+
+    def __call__(self, stacked: np.ndarray) -> np.ndarray:
+        obs = self.stats.normalize_obs(stacked[None])
+        if not self.recurrent:
+            return predict_actions(self.policy, obs)[0]
+        act, self.state = self.policy.predict(obs, state=self.state, deterministic=True)
+        return np.clip(np.asarray(act, np.float32)[0], -1.0, 1.0)
+
+
+def policy_actor(policy: Any, stats: Any) -> PolicyActor:
+    """The DAgger learner of ``policy`` (see ``PolicyActor``)."""
+    return PolicyActor(policy, stats)
 
 
 def dagger(
@@ -162,6 +183,7 @@ def dagger(
             stats.normalize_obs(data.observations),
             data.actions,
             dataclasses.replace(bc, seed=bc.seed + r + 1),
+            data.starts,
         )
         record = {
             "round": r + 1,
@@ -186,6 +208,7 @@ def _mse_on(policy: Any, stats: Any, parts: list[Demonstrations]) -> float:
     """The policy's action MSE on the relabelled pairs of a round (nan if there are none)."""
     if not parts or not sum(len(p) for p in parts):
         return float("nan")
-    obs = np.concatenate([p.observations for p in parts])
-    actions = np.concatenate([p.actions for p in parts])
-    return action_mse(policy, stats.normalize_obs(obs), actions)
+    data = parts[0]
+    for part in parts[1:]:
+        data = data.concat(part)
+    return action_mse(policy, stats.normalize_obs(data.observations), data.actions, data.starts)

@@ -99,10 +99,13 @@ def dataset_info(dataset: Any) -> dict[str, Any]:
 @dataclass(frozen=True, eq=False)
 class Demonstrations:
     """(observation, expert action) pairs: ``observations`` ``(N, k * n)`` stacked frames,
-    ``actions`` ``(N, m)``."""
+    ``actions`` ``(N, m)``; ``starts`` ``(N,)`` bool marks the first pair of each sequence
+    (consecutive decisions of one episode, in order) where the pairs are sequences, as a
+    recurrent learner needs them; None for pairs in no particular order."""
 
     observations: np.ndarray
     actions: np.ndarray
+    starts: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.observations.ndim != 2 or self.actions.ndim != 2:
@@ -111,21 +114,41 @@ class Demonstrations:
             raise ValueError(
                 f"{len(self.observations)} observations but {len(self.actions)} actions"
             )
+        if self.starts is not None:
+            starts = np.asarray(self.starts)
+            if starts.shape != (len(self.actions),) or starts.dtype != bool:
+                raise ValueError(f"starts must be ({len(self.actions)},) bool, got {starts.shape}")
+            if len(starts) and not starts[0]:
+                raise ValueError("starts[0] must be True: the pairs begin a sequence")
 
     def __len__(self) -> int:
         return len(self.actions)
 
     def concat(self, other: Demonstrations) -> Demonstrations:
-        """Both sets of pairs (DAgger's aggregation)."""
+        """Both sets of pairs (DAgger's aggregation); sequences stay sequences only if both
+        are."""
+        both = self.starts is not None and other.starts is not None
         return Demonstrations(
             np.concatenate([self.observations, other.observations]).astype(np.float32),
             np.concatenate([self.actions, other.actions]).astype(np.float32),
+            np.concatenate([self.starts, other.starts]) if both else None,
         )
 
 
-def episode_pairs(episode: Any, history: int, stride: int) -> Demonstrations:
+def sequence_starts(n: int) -> np.ndarray:
+    """``starts`` of one sequence of ``n`` pairs."""
+    starts = np.zeros(n, bool)
+    starts[:1] = True
+    return starts
+
+
+def episode_pairs(
+    episode: Any, history: int, stride: int, repeat: int | None = None
+) -> Demonstrations:
     """One recorded episode as pairs: the stacked observation before each step and the
-    expert's action at that step (the final observation has no action)."""
+    expert's action at that step (the final observation has no action). With ``repeat`` (a
+    recurrent learner's action repeat), the pairs are ``repeat`` sequences of decisions, one
+    per phase: steps ``p, p + repeat, ...`` for ``p = 0 .. repeat - 1``."""
     obs = np.asarray(episode.observations, dtype=np.float32)
     actions = np.asarray(episode.actions, dtype=np.float32)
     if obs.ndim != 2 or actions.ndim != 2 or len(obs) != len(actions) + 1:
@@ -133,22 +156,39 @@ def episode_pairs(episode: Any, history: int, stride: int) -> Demonstrations:
             f"episode {episode.id}: expected T+1 observations and T actions of one Box agent, "
             f"got {obs.shape} and {actions.shape}"
         )
-    return Demonstrations(stack_episode(obs[:-1], history, stride), actions)
+    stacked = stack_episode(obs[:-1], history, stride)
+    if repeat is None:
+        return Demonstrations(stacked, actions)
+    if not len(actions):
+        return Demonstrations(stacked, actions, np.zeros(0, bool))
+    phases = [np.arange(p, len(actions), repeat) for p in range(min(repeat, len(actions)))]
+    starts = np.concatenate([sequence_starts(len(ph)) for ph in phases])
+    order = np.concatenate(phases)
+    return Demonstrations(stacked[order], actions[order], starts)
 
 
 def load_demonstrations(
-    dataset_id: str, root: str | Path, history: int, stride: int = 1, history_stride: int = 1
+    dataset_id: str,
+    root: str | Path,
+    history: int,
+    stride: int = 1,
+    history_stride: int = 1,
+    sequences: bool = False,
 ) -> tuple[Demonstrations, dict[str, Any]]:
     """Every step of every episode of a ``train.collect`` dataset as pairs whose observations
     stack ``history`` frames ``stride * history_stride`` env steps apart, and the dataset's
     ``hetswarm`` info. ``stride``: env steps per learner decision (its action repeat);
-    ``history_stride``: decisions between the frames (``agents.imitation.history``)."""
+    ``history_stride``: decisions between the frames (``agents.imitation.history``).
+    ``sequences``: as sequences of decisions (``episode_pairs`` with ``repeat = stride``), for
+    a recurrent learner."""
     history, stride = check_history(history), check_history(stride, "stride")
     steps = stride * check_history(history_stride, "history_stride")
     dataset = open_dataset(dataset_id, root)
-    parts = [episode_pairs(ep, history, steps) for ep in dataset.iterate_episodes()]
+    repeat = stride if sequences else None
+    parts = [episode_pairs(ep, history, steps, repeat) for ep in dataset.iterate_episodes()]
     if not parts:
         raise ValueError(f"dataset {dataset_id!r} has no episodes")
     observations = np.concatenate([p.observations for p in parts])
     actions = np.concatenate([p.actions for p in parts])
-    return Demonstrations(observations, actions), dataset_info(dataset)
+    starts = np.concatenate([p.starts for p in parts]) if sequences else None
+    return Demonstrations(observations, actions, starts), dataset_info(dataset)

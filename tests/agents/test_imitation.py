@@ -33,12 +33,7 @@ from hetswarm_marl.wrappers import ActionRepeat, SingleAgentEnv
 PPO_KWARGS = {"policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0}}
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def make_view(learner: str, time_limit_s: float = 2.0) -> tuple[SingleAgentEnv, object]:
@@ -267,18 +262,23 @@ def test_bc_refuses_pairs_that_do_not_fit_the_policy(rover_demos):
 
 
 def test_rollout_with_beta_one_is_the_experts_episode():
+    """With beta 1 the learner is still asked at every decision (a recurrent learner's state
+    must follow the episode) but never drives: the episode is the expert's."""
     view, expert = make_view("drone_0")
     obs, actions = expert_episode(view, expert, seed=2)
     rng = np.random.default_rng(0)
+    asked = []
 
-    def never(_stacked):
-        raise AssertionError("the learner must not act when beta is 1")
+    def ignored(stacked):
+        asked.append(stacked)
+        return np.full(3, 0.9, np.float32)
 
-    ro = relabelled_rollout(view, expert, never, 1, 1, 1.0, rng, seed=2)
+    ro = relabelled_rollout(view, expert, ignored, 1, 1, 1.0, rng, seed=2)
     view.close()
     np.testing.assert_array_equal(ro.pairs.observations, obs[:-1])
     np.testing.assert_array_equal(ro.pairs.actions, actions)
-    assert ro.expert_decisions == len(actions) == ro.env_steps
+    assert ro.expert_decisions == len(actions) == ro.env_steps == len(asked)
+    assert ro.pairs.starts.tolist() == [True] + [False] * (len(actions) - 1)
 
 
 class RecordingView(gym.Wrapper):

@@ -13,7 +13,7 @@ from train.config import TrainConfig
 @pytest.mark.parametrize(
     "flag,value,listed",
     [
-        ("--algo", "dqn", ("ppo", "sac", "td3")),
+        ("--algo", "dqn", ("ppo", "sac", "td3", "recurrent_ppo")),
         ("--mode", "mix", ("replace", "residual")),
         ("--learner", "drone_3", ("drone_0", "rover_0")),
     ],
@@ -28,7 +28,7 @@ def test_unknown_choice_lists_the_valid_ones(flag, value, listed, capsys):
 @pytest.mark.parametrize(
     "key,value,listed",
     [
-        ("algo", "dqn", "['ppo', 'sac', 'td3']"),
+        ("algo", "dqn", "['ppo', 'sac', 'td3', 'recurrent_ppo']"),
         ("mode", "mix", "['replace', 'residual']"),
         ("learner", "drone_3", "['drone_0', 'rover_0']"),
     ],

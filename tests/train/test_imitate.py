@@ -26,7 +26,7 @@ from train.config import TrainConfig, load_yaml, merge
 from train.envs import make_parallel_env, make_single_env, make_vec_env
 from train.imitate import main as imitate_main
 from train.rundir import RunPlan, write_config
-from train.runner import build_model
+from train.runner import build_model, train
 
 DATASET = "test/rover-smoke-v0"
 
@@ -107,6 +107,43 @@ def test_loaded_clone_acts_in_the_env_on_its_frame_stack(clone):
     assert steps > 4
 
 
+def test_a_recurrent_clone_trains_on_sequences_and_acts_with_its_state(datasets, tmp_path):
+    """``--algo recurrent_ppo``: BC on the episodes as sequences and a DAgger round into a
+    folder that loads without pickle; the loaded policy's actions over an episode are the
+    network's on the whole sequence of its decisions, and start over after a reset."""
+    from agents.imitation.sequences import sequence_actions
+    from agents.sb3 import RECURRENT
+
+    out = tmp_path / "lstm"
+    extra = ["--algo", RECURRENT, "--lstm-hidden", "16", "--seq-len", "8", "--history", "1"]
+    assert imitate(datasets, out, "--rounds", "1", "--action-repeat", "2", *extra) == 0
+    stages = json.loads((out / "imitation.json").read_text())["stages"]
+    assert stages[0]["mse_after"] < stages[0]["mse_untrained"]
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    assert cfg["algo"] == RECURRENT
+    assert cfg["hyper"]["policy_kwargs"]["lstm_hidden_size"] == 16
+    env, spec = _short_episode_env()
+    policy = load_policy(out, env, "rover_0")
+    team = make_expert_team(env)
+    for _ in range(2):
+        obs, _ = env.reset(seed=0, options={"scenario": spec})
+        policy.reset()
+        decisions, actions, steps = [], [], 0
+        while env.agents:
+            action = policy.predict(obs["rover_0"])[0]
+            if steps % 2 == 0:
+                decisions.append(policy.normalize(obs["rover_0"]))
+                actions.append(action)
+            others = {a: team[a].predict(obs[a])[0] for a in env.agents if a != "rover_0"}
+            obs, *_ = env.step(others | {"rover_0": action})
+            steps += 1
+        starts = np.zeros(len(decisions), bool)
+        starts[0] = True
+        whole = sequence_actions(policy.model, np.stack(decisions), starts)
+        np.testing.assert_allclose(np.stack(actions), np.clip(whole, -1, 1), atol=1e-5)
+    assert len(decisions) > 4
+
+
 def test_imitate_refuses_an_existing_folder_and_a_wrong_learner(datasets, clone, capsys):
     assert imitate(datasets, clone, "--rounds", "0") == 2
     assert "already exists" in capsys.readouterr().err
@@ -169,6 +206,48 @@ def test_a_config_with_init_from_trains_and_records_it(flat_clone, tmp_path):
     out = tmp_path / "ft"
     assert train_main(["--config", str(path), "--out", str(out)]) == 0
     assert yaml.safe_load((out / "config.yaml").read_text())["init_from"] == str(flat_clone)
+
+
+def _actor_and_critic(model) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+    policy = model.policy
+    actor = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+    critic = [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
+    return [p.detach().clone() for p in actor + [policy.log_std]], [
+        p.detach().clone() for p in critic
+    ]
+
+
+@pytest.mark.parametrize("warmup,actor_moves", [(1000, False), (40, True)])
+def test_critic_warmup_freezes_the_clone_until_its_step_count(
+    flat_clone, tmp_path, warmup, actor_moves
+):
+    """With ``critic_warmup`` longer than the run (64 decisions, rollouts of 32) the saved
+    actor is the clone's to the bit while the value network learned; with 40 the first
+    update (after 32 decisions) fits the critic alone and the second (after 64) the actor."""
+    cfg = finetune_config(tmp_path / "ft", flat_clone, critic_warmup=warmup)
+    venv = make_vec_env(cfg)
+    start_actor, start_critic = _actor_and_critic(
+        build_model(RunPlan(tmp_path / "x", cfg, None), venv)
+    )
+    venv.close()
+    out = train(cfg)
+    actor, critic = _actor_and_critic(algo_class("ppo").load(str(out / "model.zip"), device="cpu"))
+    same = [torch.equal(a, b) for a, b in zip(actor, start_actor, strict=True)]
+    assert all(same) != actor_moves
+    assert not all(torch.equal(a, b) for a, b in zip(critic, start_critic, strict=True))
+
+
+@pytest.mark.parametrize(
+    "over,message",
+    [
+        ({"critic_warmup": -1}, "critic_warmup must be"),
+        ({"critic_warmup": 8, "algo": "sac"}, "for ppo"),
+    ],
+)
+def test_a_bad_critic_warmup_is_named(tmp_path, over, message):
+    raw = merge(load_yaml("train/configs/smoke.yaml"), {"out": str(tmp_path / "r"), **over})
+    with pytest.raises(ValueError, match=message):
+        TrainConfig.from_dict(raw)
 
 
 @pytest.mark.parametrize(

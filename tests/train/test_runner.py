@@ -36,7 +36,7 @@ def _stats(run):
         return {k: f[k].copy() for k in f.files}
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "recurrent_ppo"])
 @pytest.mark.parametrize("mode,learner", [("replace", "rover_0"), ("residual", "drone_0")])
 def test_smoke_run_saves_loads_and_predicts(tmp_path, algo, mode, learner):
     cfg = tiny(tmp_path / "run", algo=algo, mode=mode, learner=learner)
