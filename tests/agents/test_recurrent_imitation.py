@@ -12,7 +12,7 @@ from agents.imitation.bc import BCConfig, action_mse, behaviour_clone, make_mode
 from agents.imitation.dagger import PolicyActor
 from agents.imitation.data import Demonstrations, episode_pairs
 from agents.imitation.sequences import sequence_actions, window_states, windows
-from agents.sb3 import SB3Policy, build_network, network_shape, policy_kwargs
+from agents.sb3 import SB3Policy, build_network, check_shapes, network_shape, policy_kwargs
 
 pytest.importorskip("sb3_contrib")
 
@@ -141,3 +141,16 @@ def test_an_episode_under_an_action_repeat_is_one_sequence_per_phase():
     assert pairs.actions[:, 0].tolist() == [0, 2, 4, 6, 1, 3, 5]
     assert pairs.starts.tolist() == [True, False, False, False, True, False, False]
     assert episode_pairs(_Episode(7), 1, 1).starts is None
+
+
+def test_feed_forward_weights_are_not_taken_for_a_recurrent_network():
+    """A folder whose config says recurrent_ppo but whose weights are a plain PPO policy's
+    (or the other way round) is refused, naming the algorithm, before anything is built."""
+    plain = make_model("ppo", OBS, ACT, {"policy_kwargs": {"net_arch": [32]}}, 0).policy
+    with pytest.raises(ValueError, match="recurrent_ppo MlpLstmPolicy"):
+        network_shape("recurrent_ppo", plain.state_dict())
+    lstm = recurrent_policy().state_dict()
+    assert network_shape("ppo", lstm)["obs_dim"] == 16  # the LSTM's output, not the obs
+    with pytest.raises(ValueError, match="do not match"):
+        shape = network_shape("ppo", lstm)
+        check_shapes((shape["obs_dim"],), (shape["act_dim"],), OBS, ACT, "rover_0", None)
