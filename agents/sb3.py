@@ -406,7 +406,7 @@ def network_shape(algo: str, state: dict[str, Any]) -> dict[str, Any]:
     if not actor or (algo == RECURRENT and lstm is None):
         raise ValueError(f"the weights are not those of an SB3 {algo} {policy_alias(algo)}")
     return {
-        "obs_dim": actor[0][1] if lstm is None else lstm["obs_dim"],
+        "obs_dim": actor[0][1] if lstm is None else int(state["lstm_actor.weight_ih_l0"].shape[1]),
         "act_dim": actor[-1][0],
         "pi": [o for o, _ in actor[:-1]],
         "critic": critic,
@@ -416,14 +416,14 @@ def network_shape(algo: str, state: dict[str, Any]) -> dict[str, Any]:
 
 
 def _lstm_shape(state: dict[str, Any]) -> dict[str, Any] | None:
-    """Input size, hidden size, layers and critic LSTM of a ``RecurrentActorCriticPolicy``'s
-    weights (``lstm_actor.weight_ih_l<k>``: (4 * hidden, input)); None if there is none."""
+    """The LSTM ``policy_kwargs`` (hidden size, layers, critic LSTM) that a
+    ``RecurrentActorCriticPolicy``'s weights imply (``lstm_actor.weight_ih_l<k>``: (4 * hidden,
+    input)); None if there is no actor LSTM."""
     first = state.get("lstm_actor.weight_ih_l0")
     if first is None or first.ndim != 2 or first.shape[0] % 4:
         return None
     layers = sum(1 for k in state if re.fullmatch(r"lstm_actor\.weight_ih_l\d+", k))
     return {
-        "obs_dim": int(first.shape[1]),
         "lstm_hidden_size": int(first.shape[0] // 4),
         "n_lstm_layers": layers,
         "enable_critic_lstm": "lstm_critic.weight_ih_l0" in state,
@@ -459,8 +459,6 @@ def _checked(given: dict, algo: str, shape: dict[str, Any], where: Path) -> dict
     if shape["n_critics"] is not None:
         out["n_critics"] = shape["n_critics"]
     for key, value in (shape["lstm"] or {}).items():
-        if key == "obs_dim":
-            continue
         if key in given and given[key] != value:
             raise ValueError(
                 f"{where}: hyper.policy_kwargs.{key} {given[key]!r:.40} does not match the "

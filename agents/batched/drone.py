@@ -142,7 +142,7 @@ class BatchedDronePolicy:
         mag = _magnitude(d, p)
         mag = np.where(d < 0.0, -mag, mag)
         nx, ny = table[rows, cols, c["near_dx"]], table[rows, cols, c["near_dy"]]
-        return _accumulate(len(vals), rows, cols, mag, nx, ny, nx, ny)
+        return _accumulate(len(vals), rows, cols, mag, nx, ny)
 
     def _mate_repulsion(self, vals: np.ndarray, p: APFParams) -> tuple[np.ndarray, ...]:
         """``apf.mate_repulsion``: other drones as spheres of ``mate_radius``."""
@@ -156,16 +156,7 @@ class BatchedDronePolicy:
         r = np.sqrt((dx * dx + dy * dy) + dz * dz)
         mag = _magnitude(r - p.mate_radius, p)
         rows, cols = np.nonzero(valid)
-        return _accumulate(
-            len(vals),
-            rows,
-            cols,
-            mag[rows, cols],
-            dx[rows, cols],
-            dy[rows, cols],
-            dx[rows, cols],
-            dy[rows, cols],
-        )
+        return _accumulate(len(vals), rows, cols, mag[rows, cols], dx[rows, cols], dy[rows, cols])
 
 
 def _escape(st: dict, p: APFParams, dt: float, dg, rx, ry, ax, ay) -> tuple[np.ndarray, ...]:
@@ -217,26 +208,25 @@ def _magnitude(d: np.ndarray, p: APFParams) -> np.ndarray:
     return np.where(d > p.d_safe, 0.0, p.k_rep * (1.0 / floor - 1.0 / p.d_safe))
 
 
-def _accumulate(b, rows, cols, mag, nx, ny, vx, vy) -> tuple[np.ndarray, np.ndarray]:
-    """``f -= mag * v / |n|`` over the table entries ``(rows, cols)`` (row-major, as
+def _accumulate(b, rows, cols, mag, nx, ny) -> tuple[np.ndarray, np.ndarray]:
+    """``f -= mag * n / |n|`` over the table entries ``(rows, cols)`` (row-major, as
     ``np.nonzero`` gives them) in column order, skipping those of zero ``mag`` or degenerate
     direction ``(nx, ny)`` (``math.hypot`` per entry); ``b`` rows."""
     fx, fy = np.zeros(b), np.zeros(b)
     keep = mag != 0.0
     if not keep.any():
         return fx, fy
-    rows, cols, mag = rows[keep], cols[keep], mag[keep]
-    nx, ny, vx, vy = nx[keep], ny[keep], vx[keep], vy[keep]
+    rows, cols, mag, nx, ny = rows[keep], cols[keep], mag[keep], nx[keep], ny[keep]
     n = ex.hypot(nx, ny)
     keep = n >= 1e-9
-    rows, cols, n, mag, vx, vy = rows[keep], cols[keep], n[keep], mag[keep], vx[keep], vy[keep]
+    rows, cols, n, mag, nx, ny = rows[keep], cols[keep], n[keep], mag[keep], nx[keep], ny[keep]
     if not rows.size:
         return fx, fy
     width = int(cols.max()) + 1
     tx = np.zeros((b, width))
     ty = np.zeros((b, width))
-    tx[rows, cols] = mag * vx / n
-    ty[rows, cols] = mag * vy / n
+    tx[rows, cols] = mag * nx / n
+    ty[rows, cols] = mag * ny / n
     for k in range(width):
         fx = fx - tx[:, k]
         fy = fy - ty[:, k]

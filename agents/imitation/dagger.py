@@ -173,9 +173,8 @@ def dagger(
                     env, expert, act, history, repeat, beta, rng, seed, history_stride
                 )
             )
-        for ro in rollouts:
-            data = data.concat(ro.pairs)
         new = [ro.pairs for ro in rollouts]
+        data = Demonstrations.joined([data, *new])
         visited = sum(len(p) for p in new)
         before = _mse_on(policy, stats, new)
         losses = behaviour_clone(
@@ -208,7 +207,5 @@ def _mse_on(policy: Any, stats: Any, parts: list[Demonstrations]) -> float:
     """The policy's action MSE on the relabelled pairs of a round (nan if there are none)."""
     if not parts or not sum(len(p) for p in parts):
         return float("nan")
-    data = parts[0]
-    for part in parts[1:]:
-        data = data.concat(part)
+    data = Demonstrations.joined(parts)
     return action_mse(policy, stats.normalize_obs(data.observations), data.actions, data.starts)

@@ -25,7 +25,7 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -125,13 +125,20 @@ class Demonstrations:
         return len(self.actions)
 
     def concat(self, other: Demonstrations) -> Demonstrations:
-        """Both sets of pairs (DAgger's aggregation); sequences stay sequences only if both
-        are."""
-        both = self.starts is not None and other.starts is not None
+        """Both sets of pairs (DAgger's aggregation); see ``joined``."""
+        return Demonstrations.joined([self, other])
+
+    @staticmethod
+    def joined(parts: Sequence[Demonstrations]) -> Demonstrations:
+        """The pairs of every part, in order (one copy); sequences stay sequences only if every
+        part is one."""
+        if not parts:
+            raise ValueError("nothing to join: no demonstrations")
+        starts = [p.starts for p in parts]
         return Demonstrations(
-            np.concatenate([self.observations, other.observations]).astype(np.float32),
-            np.concatenate([self.actions, other.actions]).astype(np.float32),
-            np.concatenate([self.starts, other.starts]) if both else None,
+            np.concatenate([p.observations for p in parts]).astype(np.float32),
+            np.concatenate([p.actions for p in parts]).astype(np.float32),
+            None if any(x is None for x in starts) else np.concatenate(starts),
         )
 
 
@@ -159,11 +166,10 @@ def episode_pairs(
     stacked = stack_episode(obs[:-1], history, stride)
     if repeat is None:
         return Demonstrations(stacked, actions)
-    if not len(actions):
-        return Demonstrations(stacked, actions, np.zeros(0, bool))
-    phases = [np.arange(p, len(actions), repeat) for p in range(min(repeat, len(actions)))]
-    starts = np.concatenate([sequence_starts(len(ph)) for ph in phases])
-    order = np.concatenate(phases)
+    order = np.argsort(np.arange(len(actions)) % repeat, kind="stable")  # phase by phase
+    phase = order % repeat
+    starts = np.ones(len(order), bool)
+    starts[1:] = phase[1:] != phase[:-1]
     return Demonstrations(stacked[order], actions[order], starts)
 
 
@@ -188,7 +194,4 @@ def load_demonstrations(
     parts = [episode_pairs(ep, history, steps, repeat) for ep in dataset.iterate_episodes()]
     if not parts:
         raise ValueError(f"dataset {dataset_id!r} has no episodes")
-    observations = np.concatenate([p.observations for p in parts])
-    actions = np.concatenate([p.actions for p in parts])
-    starts = np.concatenate([p.starts for p in parts]) if sequences else None
-    return Demonstrations(observations, actions, starts), dataset_info(dataset)
+    return Demonstrations.joined(parts), dataset_info(dataset)

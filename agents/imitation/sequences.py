@@ -109,10 +109,11 @@ def clone_sequences(
         order = rng.permutation(len(cut))
         total = 0.0
         for first in range(0, len(cut), per_batch):
-            w = torch.as_tensor(order[first : first + per_batch])
-            rows = torch.as_tensor(index[w.numpy()].reshape(-1))
-            m = torch.as_tensor(mask[w.numpy()].reshape(-1))
-            loss = _window_loss(policy, obs_t[rows], act_t[rows], (h0[:, w], c0[:, w]), m, cfg.loss)
+            w = order[first : first + per_batch]
+            rows = torch.as_tensor(index[w].reshape(-1))
+            m = torch.as_tensor(mask[w].reshape(-1))
+            state = (h0[:, torch.as_tensor(w)], c0[:, torch.as_tensor(w)])
+            loss = _window_loss(policy, obs_t[rows], act_t[rows], state, m, cfg.loss)
             optimizer.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
