@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import logging
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -13,7 +14,7 @@ from typing import Any
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
-from agents.sb3 import MODEL_NAME, STATS_NAME, policy_from_config, save_stats
+from agents.sb3 import CONFIG_NAME, MODEL_NAME, STATS_NAME, policy_from_config, save_stats
 from train.config import TrainConfig
 from train.curve import write_run_curve
 from train.envs import make_parallel_env
@@ -198,10 +199,14 @@ class HeldOutEval(BaseCallback):
         return row
 
     def _save(self, where: Path) -> None:
+        """The model, its statistics and the run's config: a folder that loads on its own
+        (``python -m eval --policy AGENT=<run>/best``)."""
         where.mkdir(parents=True, exist_ok=True)
         save_model(
             self.model, where / MODEL_NAME, self.model.get_vec_normalize_env(), where / STATS_NAME
         )
+        if (self.out / CONFIG_NAME).is_file():
+            shutil.copyfile(self.out / CONFIG_NAME, where / CONFIG_NAME)
 
     def _write_row(self, row: dict) -> None:
         path = self.out / "eval.csv"

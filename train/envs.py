@@ -23,7 +23,7 @@ from agents.imitation.history import HistoryObservation
 from agents.residual import GatedRepeat, ResidualActionWrapper, ThreatGate, ThreatView
 from hetswarm_marl.scenarios.generator import family_config, generate_scenario
 from hetswarm_marl.scenarios.spec import ScenarioSpec
-from hetswarm_marl.scenarios.suites import FAILURE_RATIOS
+from hetswarm_marl.scenarios.suites import FAILURE_RATIOS, sample_paper_dynamic
 from hetswarm_marl.wrappers import ActionRepeat, SingleAgentEnv
 from train.config import TrainConfig
 
@@ -31,19 +31,28 @@ log = logging.getLogger(__name__)
 
 
 class SuiteSampler:
-    """Draws training layouts of a suite's family from the env's sampler RNG (picklable)."""
+    """Draws training layouts from a suite's distribution with the env's sampler RNG
+    (picklable): ``failure``, a speed ratio of its ladder; ``paper-dynamic``, a density level
+    and a fast mover as the suite spreads them (``sample_paper_dynamic``); otherwise the smoke
+    family. The layouts are new ones, not the suite's."""
+
+    VERSION = 2
+    """Recorded in datasets (``layouts``): version 1 (until 2026-12-15, datasets without the
+    field) drew ``paper-dynamic`` training layouts at the densest level with slow movers
+    only, so such a dataset's episodes replay only with that sampler."""
 
     def __init__(self, suite: str, time_limit_s: float | None = None):
+        self.suite = suite
+        self.overrides = {} if time_limit_s is None else {"time_limit_s": time_limit_s}
         if suite == "failure":
             self.configs = [family_config("failure", speed_ratio=r) for r in FAILURE_RATIOS]
-        elif suite == "paper-dynamic":
-            self.configs = [family_config("dynamic")]
         else:
             self.configs = [family_config("dynamic", n_tall=5, n_low=3, n_moving=2)]
-        if time_limit_s is not None:
-            self.configs = [dataclasses.replace(c, time_limit_s=time_limit_s) for c in self.configs]
+        self.configs = [dataclasses.replace(c, **self.overrides) for c in self.configs]
 
     def __call__(self, rng: np.random.Generator) -> ScenarioSpec:
+        if self.suite == "paper-dynamic":
+            return sample_paper_dynamic(rng, "train-paper-dynamic", **self.overrides)
         cfg = self.configs[int(rng.integers(len(self.configs)))]
         return generate_scenario(cfg, rng, name=f"train-{cfg.family}-r{cfg.speed_ratio:g}")
 

@@ -20,7 +20,7 @@ from dataclasses import replace
 import numpy as np
 
 from hetswarm_marl.scenarios.builtin import builtin_names, load_builtin
-from hetswarm_marl.scenarios.generator import family_config, generate_scenario
+from hetswarm_marl.scenarios.generator import GeneratorConfig, family_config, generate_scenario
 from hetswarm_marl.scenarios.spec import (
     ScenarioSpec,
     check_range,
@@ -72,19 +72,43 @@ def _paper_dynamic(seed: int, i: int) -> ScenarioSpec:
     """Run ``i`` of ``paper-dynamic``: density level ``(i % 30) // 3``; a fast mover when
     ``i % 3 == 2``."""
     j = i % PAPER_DYNAMIC_RUNS
-    density = (j // 3) / (PAPER_DYNAMIC_LEVELS - 1)
-    cfg = family_config(
+    name = f"paper-dynamic-{i}-d{j // 3}" + ("-fast" if j % 3 == 2 else "")
+    return paper_dynamic_scenario(j // 3, j % 3 == 2, np.random.default_rng([seed, i]), name)
+
+
+def paper_dynamic_config(level: int, **overrides) -> GeneratorConfig:
+    """The generator config of ``paper-dynamic``'s density ``level`` (0 sparse ..
+    ``PAPER_DYNAMIC_LEVELS - 1`` dense), with overrides (e.g. ``time_limit_s``)."""
+    check_range(level, "paper_dynamic_config(): ", "level", 0, PAPER_DYNAMIC_LEVELS - 1)
+    density = level / (PAPER_DYNAMIC_LEVELS - 1)
+    return family_config(
         "dynamic",
         n_tall=5 + round(7 * density),
         n_low=3 + round(5 * density),
         n_moving=2 + round(2 * density),
+        **overrides,
     )
-    fast = j % 3 == 2
-    name = f"paper-dynamic-{i}-d{j // 3}" + ("-fast" if fast else "")
-    spec = _gen(cfg, seed, i, name)
-    if not fast:
-        return spec
-    return with_fast_mover(spec, FAST_MOVER_RATIO, cfg.cruise_speed)
+
+
+def paper_dynamic_scenario(
+    level: int, fast: bool, rng: np.random.Generator, name: str, **overrides
+) -> ScenarioSpec:
+    """A layout of ``paper-dynamic``'s density ``level`` drawn from ``rng``; with ``fast``, its
+    first mover runs at ``FAST_MOVER_RATIO`` times the cruise speed."""
+    cfg = paper_dynamic_config(level, **overrides)
+    spec = generate_scenario(cfg, rng, name=name)
+    return with_fast_mover(spec, FAST_MOVER_RATIO, cfg.cruise_speed) if fast else spec
+
+
+def sample_paper_dynamic(rng: np.random.Generator, name: str, **overrides) -> ScenarioSpec:
+    """A fresh layout from ``paper-dynamic``'s distribution (for training): a density level
+    drawn uniformly, a fast mover with probability 1/3 (as in one run of every three), then
+    the layout, all from ``rng``."""
+    level = int(rng.integers(PAPER_DYNAMIC_LEVELS))
+    fast = bool(rng.integers(3) == 2)
+    return paper_dynamic_scenario(
+        level, fast, rng, f"{name}-d{level}" + ("-fast" * fast), **overrides
+    )
 
 
 def with_fast_mover(spec: ScenarioSpec, ratio: float, cruise_speed: float) -> ScenarioSpec:

@@ -4,7 +4,7 @@ learner: drone_0
 suite: paper-dynamic
 steps: 100000
 seed: 1
-out: runs/imitate-drone6
+out: runs/imitate-drone10/dagger-12
 checkpoint_every: 50000
 torch_threads: 1
 progress_bar: true
@@ -17,7 +17,9 @@ hyper:
     - 512
 partners: {}
 init_from: null
+critic_warmup: 0
 num_envs: 1
+num_workers: 1
 env:
   action_repeat: 1
   reward: team

@@ -8,6 +8,7 @@ import pytest
 
 from agents.imitation.data import load_demonstrations
 from train.collect import main, make_view
+from train.envs import SuiteSampler
 
 TIME_LIMIT = 2.0
 
@@ -40,6 +41,7 @@ def test_dataset_loads_with_minari(collected, monkeypatch):
     info = dataset.storage.metadata["hetswarm"]
     assert (info["learner"], info["suite"], info["history"]) == (learner, "smoke", 3)
     assert info["history_stride"] == 5
+    assert info["layouts"] == SuiteSampler.VERSION  # which training layouts the seeds replay
     for ep in dataset.iterate_episodes():
         assert len(ep.observations) == len(ep.actions) + 1 == len(ep.infos["t"])
         assert np.all(np.abs(ep.actions) <= 1.0)

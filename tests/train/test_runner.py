@@ -45,10 +45,11 @@ def test_smoke_run_saves_loads_and_predicts(tmp_path, algo, mode, learner):
         assert (out / name).is_file(), name
     assert any((out / "logs").glob("events.out.tfevents*"))
     env = hetswarm_marl.parallel_env(scenario="dynamic")
-    policy = load_policy(out, env, learner)
     obs, _ = env.reset(seed=0)
-    action, _ = policy.predict(obs[learner])
-    assert env.action_space(learner).contains(action)
+    for folder in (out, out / "best"):  # the best model is a folder that loads on its own
+        policy = load_policy(folder, env, learner)
+        action, _ = policy.predict(obs[learner])
+        assert env.action_space(learner).contains(action), folder
     env.close()
 
 
