@@ -45,10 +45,12 @@ class SuiteSampler:
         self.suite = suite
         self.overrides = {} if time_limit_s is None else {"time_limit_s": time_limit_s}
         if suite == "failure":
-            self.configs = [family_config("failure", speed_ratio=r) for r in FAILURE_RATIOS]
+            configs = [family_config("failure", speed_ratio=r) for r in FAILURE_RATIOS]
+        elif suite == "paper-dynamic":
+            configs = []  # drawn level by level: sample_paper_dynamic
         else:
-            self.configs = [family_config("dynamic", n_tall=5, n_low=3, n_moving=2)]
-        self.configs = [dataclasses.replace(c, **self.overrides) for c in self.configs]
+            configs = [family_config("dynamic", n_tall=5, n_low=3, n_moving=2)]
+        self.configs = [dataclasses.replace(c, **self.overrides) for c in configs]
 
     def __call__(self, rng: np.random.Generator) -> ScenarioSpec:
         if self.suite == "paper-dynamic":

@@ -13,13 +13,13 @@ The learner's policy is an SB3 ``MlpPolicy`` (PPO's by default) on a frame stack
 every ``--action-repeat`` env steps: frames ``--action-repeat * --history-stride`` env steps
 apart, so a stack spans ``(history - 1) * history_stride`` decisions
 (``agents.imitation.history``; both default to the dataset's suggestion, a stride of 1 for a
-dataset that records none). ``--algo recurrent_ppo`` (sb3-contrib's ``RecurrentPPO``) gives it
+dataset that records none). It is cloned on every step of the demonstrations
+(``agents.imitation.bc``), then each DAgger round rolls it out on fresh training layouts of the
+dataset's suite with the expert relabelling every decision (``agents.imitation.dagger``) and
+retrains on the aggregate. ``--algo recurrent_ppo`` (sb3-contrib's ``RecurrentPPO``) gives it
 an LSTM (``--lstm-hidden``) before those layers, which carries state over the episode as the
-stateful expert does; it is cloned on the demonstrations as sequences of decisions, through
-windows of ``--seq-len`` decisions (``agents.imitation.sequences``). It is cloned on every step
-of the demonstrations (``agents.imitation.bc``), then each DAgger round rolls it out on fresh
-training layouts of the dataset's suite with the expert relabelling every decision
-(``agents.imitation.dagger``) and retrains on the aggregate.
+stateful expert does; it is then cloned on the demonstrations as sequences of decisions,
+through windows of ``--seq-len`` decisions (``agents.imitation.sequences``).
 
 ``--out`` is a model folder (``config.yaml`` with ``env.history`` and ``env.history_stride``,
 ``model.zip``, ``vecnormalize.npz``) that ``agents.sb3.load_policy`` and ``python -m eval

@@ -138,11 +138,6 @@ class PolicyActor:
         return np.clip(np.asarray(act, np.float32)[0], -1.0, 1.0)
 
 
-def policy_actor(policy: Any, stats: Any) -> PolicyActor:
-    """The DAgger learner of ``policy`` (see ``PolicyActor``)."""
-    return PolicyActor(policy, stats)
-
-
 def dagger(
     policy: Any,
     stats: Any,
@@ -164,7 +159,7 @@ def dagger(
     rng = np.random.default_rng([cfg.seed, 7])
     for r in range(cfg.rounds):
         beta = cfg.beta * cfg.beta_decay**r
-        act = policy_actor(policy, stats)
+        act = PolicyActor(policy, stats)
         rollouts = []
         for i in range(cfg.episodes_per_round):
             seed = cfg.seed + r * cfg.episodes_per_round + i

@@ -71,9 +71,9 @@ def get_suite(name: str, episodes: int | None = None, seed: int = 0) -> list[Sce
 def _paper_dynamic(seed: int, i: int) -> ScenarioSpec:
     """Run ``i`` of ``paper-dynamic``: density level ``(i % 30) // 3``; a fast mover when
     ``i % 3 == 2``."""
-    j = i % PAPER_DYNAMIC_RUNS
-    name = f"paper-dynamic-{i}-d{j // 3}" + ("-fast" if j % 3 == 2 else "")
-    return paper_dynamic_scenario(j // 3, j % 3 == 2, np.random.default_rng([seed, i]), name)
+    level, k = divmod(i % PAPER_DYNAMIC_RUNS, 3)
+    rng = np.random.default_rng([seed, i])
+    return paper_dynamic_scenario(level, k == 2, rng, f"paper-dynamic-{i}")
 
 
 def paper_dynamic_config(level: int, **overrides) -> GeneratorConfig:
@@ -91,24 +91,24 @@ def paper_dynamic_config(level: int, **overrides) -> GeneratorConfig:
 
 
 def paper_dynamic_scenario(
-    level: int, fast: bool, rng: np.random.Generator, name: str, **overrides
+    level: int, fast: bool, rng: np.random.Generator, prefix: str, **overrides
 ) -> ScenarioSpec:
     """A layout of ``paper-dynamic``'s density ``level`` drawn from ``rng``; with ``fast``, its
-    first mover runs at ``FAST_MOVER_RATIO`` times the cruise speed."""
+    first mover runs at ``FAST_MOVER_RATIO`` times the cruise speed. Named
+    ``<prefix>-d<level>``, ``-fast`` appended for a fast mover."""
     cfg = paper_dynamic_config(level, **overrides)
+    name = f"{prefix}-d{level}" + ("-fast" if fast else "")
     spec = generate_scenario(cfg, rng, name=name)
     return with_fast_mover(spec, FAST_MOVER_RATIO, cfg.cruise_speed) if fast else spec
 
 
-def sample_paper_dynamic(rng: np.random.Generator, name: str, **overrides) -> ScenarioSpec:
+def sample_paper_dynamic(rng: np.random.Generator, prefix: str, **overrides) -> ScenarioSpec:
     """A fresh layout from ``paper-dynamic``'s distribution (for training): a density level
     drawn uniformly, a fast mover with probability 1/3 (as in one run of every three), then
     the layout, all from ``rng``."""
     level = int(rng.integers(PAPER_DYNAMIC_LEVELS))
     fast = bool(rng.integers(3) == 2)
-    return paper_dynamic_scenario(
-        level, fast, rng, f"{name}-d{level}" + ("-fast" * fast), **overrides
-    )
+    return paper_dynamic_scenario(level, fast, rng, prefix, **overrides)
 
 
 def with_fast_mover(spec: ScenarioSpec, ratio: float, cruise_speed: float) -> ScenarioSpec:

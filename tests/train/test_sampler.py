@@ -10,11 +10,8 @@ from hetswarm_marl.scenarios.suites import FAILURE_RATIOS, PAPER_DYNAMIC_LEVELS,
 from train.envs import SuiteSampler
 
 
-def _kinds(spec) -> tuple[int, int, int]:
-    """(static tall, low, moving) obstacle counts."""
-    moving = sum(ob.moving for ob in spec.obstacles)
-    low = sum(ob.kind == "low" and not ob.moving for ob in spec.obstacles)
-    return len(spec.obstacles) - moving - low, low, moving
+def _movers(spec) -> int:
+    return sum(ob.moving for ob in spec.obstacles)
 
 
 def test_paper_dynamic_training_layouts_span_the_suites_densities_and_fast_movers():
@@ -28,7 +25,7 @@ def test_paper_dynamic_training_layouts_span_the_suites_densities_and_fast_mover
     suite_counts = [len(s.obstacles) for s in suite]
     assert min(counts) <= np.percentile(suite_counts, 20)
     assert max(counts) >= np.percentile(suite_counts, 80)
-    assert {_kinds(s)[2] for s in drawn} == {_kinds(s)[2] for s in suite}  # 2-4 movers
+    assert {_movers(s) for s in drawn} == {_movers(s) for s in suite}  # 2-4 movers
     # about one in three has a mover faster than the agents, as in the suite
     fast = [s for s in drawn if s.speed_ratio == 1.5]
     assert 0.2 < len(fast) / len(drawn) < 0.47
