@@ -48,6 +48,7 @@ import yaml
 
 from agents.base import Policy
 from agents.imitation.history import FrameHistory, check_history, stacked_space
+from agents.imitation.trail import LeaderTrail
 from agents.residual.compose import HeldPolicy, ResidualPolicy, residual_observation_space
 from agents.residual.gate import GateParams, ThreatGate
 from agents.residual.threat_view import ThreatView
@@ -237,7 +238,8 @@ class SB3Policy(HeldPolicy):
     decisions apart, stacked as ``agents.imitation.history`` describes (a model trained with
     ``env.history`` and ``env.history_stride``). A recurrent network (``recurrent_ppo``)
     carries its LSTM state from one decision to the next; ``reset`` (an episode start) zeroes
-    it."""
+    it. ``trail`` (a model trained with ``env.leader_trail``): the rover's record of its
+    leader's path, pushed every env step and appended to each observation before stacking."""
 
     def __init__(
         self,
@@ -246,11 +248,13 @@ class SB3Policy(HeldPolicy):
         repeat: int = 1,
         history: int = 1,
         history_stride: int = 1,
+        trail: LeaderTrail | None = None,
     ):
         super().__init__(repeat)
         self.model = model
         self.stats = stats
         self.history = FrameHistory(history, history_stride)
+        self.trail = trail
         self.recurrent = is_recurrent(model)
         self.lstm_state: tuple[np.ndarray, np.ndarray] | None = None
         """The LSTM's (hidden, cell) state after the last decision (None: zeros)."""
@@ -279,6 +283,8 @@ class SB3Policy(HeldPolicy):
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         obs = self._begin(observation, episode_start)
+        if self.trail is not None:
+            obs = self.trail.push(obs)
         if self._due():
             self._held = self.decide(self.history.push(obs), deterministic)
         self._tick()
@@ -287,6 +293,8 @@ class SB3Policy(HeldPolicy):
     def reset(self) -> None:
         self._forget()
         self.history.reset()
+        if self.trail is not None:
+            self.trail.reset()
         self.lstm_state = None
 
 
@@ -572,9 +580,14 @@ def learner_spaces(env: Any, agent: str, cfg: dict) -> tuple[Any, Any]:
     """(observation, action) spaces of the network acting for ``agent`` as ``cfg`` trained it."""
     history = config_history(cfg)
     if cfg["mode"] != "residual":
-        return stacked_space(env.observation_space(agent), history), env.action_space(agent)
+        space = env.observation_space(agent)
+        if config_trail(cfg):
+            space = LeaderTrail(env.obs_layout(agent)).space(space)
+        return stacked_space(space, history), env.action_space(agent)
     if history != 1:
         raise ValueError(f"env.history {history}: a history is supported for replace models only")
+    if config_trail(cfg):
+        raise ValueError("env.leader_trail is supported for replace models only")
     res = residual_settings(cfg)
     view = threat_view(env.obs_layout(agent), res)
     if view is not None:
@@ -595,6 +608,15 @@ def config_history_stride(cfg: Mapping[str, Any]) -> int:
     default 1 (consecutive decisions: every folder written before the key existed)."""
     stride = _env_section(cfg).get("history_stride", ENV_DEFAULTS["history_stride"])
     return check_history(stride, "env.history_stride")
+
+
+def config_trail(cfg: Mapping[str, Any]) -> bool:
+    """Whether a run config's learner sees its leader's path: ``env.leader_trail``, default
+    false (every folder written before the key existed)."""
+    trail = _env_section(cfg).get("leader_trail", False)
+    if not isinstance(trail, bool):
+        raise ValueError(f"env.leader_trail must be true or false, got {trail!r:.40}")
+    return trail
 
 
 def config_repeat(cfg: Mapping[str, Any]) -> int:
@@ -744,13 +766,18 @@ def policy_from_config(
     (``config.yaml``, or ``TrainConfig.to_dict()`` while training): ``load_policy`` and
     training-time validation both build their policy here. Replace: the network, deciding
     every ``env.action_repeat`` steps on ``env.history`` decision observations
-    ``env.history_stride`` decisions apart; residual:
+    ``env.history_stride`` decisions apart (with the leader's path appended for
+    ``env.leader_trail``); residual:
     ``compose_residual`` over the expert of ``agent``. ``stats``: the observation statistics
     (``ObsStats``, a live ``VecNormalize``, or None)."""
     if cfg["mode"] == "replace":
-        return SB3Policy(
-            model, stats, config_repeat(cfg), config_history(cfg), config_history_stride(cfg)
+        trail = LeaderTrail(env.obs_layout(agent)) if config_trail(cfg) else None
+        repeat, history, stride = (
+            config_repeat(cfg),
+            config_history(cfg),
+            config_history_stride(cfg),
         )
+        return SB3Policy(model, stats, repeat, history, stride, trail)
     from agents.expert import make_expert_team
 
     base = make_expert_team(env)[agent]

@@ -120,6 +120,9 @@ class EnvSection:
     history_stride: int = 1
     """Decisions between the stacked frames (1: the last ``history`` decisions), so the stack
     spans ``(history - 1) * history_stride`` decisions; no effect with ``history`` 1."""
+    leader_trail: bool = False
+    """Append the leader's flown path to a rover learner's observation, recorded every env
+    step (``agents.imitation.trail``; replace mode only): the rover expert follows that path."""
 
     def reward_config(self) -> RewardConfig:
         return dataclasses.replace(RewardConfig(), **self.reward_weights)
@@ -139,6 +142,10 @@ class EnvSection:
             _finite(self.time_limit_s, "env.time_limit_s", 0.0, strict=True)
         _positive_int(self.history, "env.history")
         _positive_int(self.history_stride, "env.history_stride")
+        if not isinstance(self.leader_trail, bool):
+            raise ValueError(
+                f"env.leader_trail must be true or false, got {_short(self.leader_trail)}"
+            )
 
 
 @dataclass(frozen=True)
@@ -289,6 +296,10 @@ class TrainConfig:
         self._check_num_envs()
         if self.mode == "residual" and self.env.history > 1:
             raise ValueError("env.history > 1 is for replace mode (a residual sees the expert)")
+        if self.env.leader_trail and (
+            self.mode != "replace" or not self.learner.startswith("rover")
+        ):
+            raise ValueError("env.leader_trail is for a replace-mode rover learner")
         for agent, path in (self.partners or {}).items():
             _one_of(agent, tuple(a for a in LEARNERS if a != self.learner), "partners agent")
             if not isinstance(path, str) or not Path(path).exists():
@@ -314,6 +325,7 @@ class TrainConfig:
             "residual.features: threat": self.mode == "residual"
             and self.residual.features == "threat",
             "env.history > 1": self.env.history > 1,
+            "env.leader_trail": self.env.leader_trail,
         }
         bad = [name for name, on in unsupported.items() if on]
         if bad:

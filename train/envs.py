@@ -2,7 +2,9 @@
 (the expert, or trained policies named in ``cfg.partners``).
 
 Order: parallel env -> SingleAgentEnv (partners: the expert) -> ResidualActionWrapper (residual
-mode; base: the learner's expert) -> ActionRepeat, or GatedRepeat for a gated residual ->
+mode; base: the learner's expert) -> TrailObservation (``env.leader_trail``: a rover's
+record of its leader's path, every env step) -> ActionRepeat, or GatedRepeat for a gated
+residual ->
 HistoryObservation (``env.history`` > 1: frames ``env.history_stride`` decisions apart) ->
 Monitor -> DummyVecEnv -> VecNormalize. With ``num_envs`` > 1: ``train.vector`` (a
 ``vector_env`` of N worlds -> ``SingleAgentVecEnv`` with batched partners -> VecMonitor ->
@@ -20,6 +22,7 @@ import numpy as np
 
 import hetswarm_marl
 from agents.imitation.history import HistoryObservation
+from agents.imitation.trail import TrailObservation
 from agents.residual import GatedRepeat, ResidualActionWrapper, ThreatGate, ThreatView
 from hetswarm_marl.scenarios.generator import family_config, generate_scenario
 from hetswarm_marl.scenarios.spec import ScenarioSpec
@@ -93,6 +96,8 @@ def make_single_env(cfg: TrainConfig, monitor: bool = True) -> gym.Env:
         view = ResidualActionWrapper(
             view, team[cfg.learner], res.scale, res.include_base_action, learner_view
         )
+    if cfg.env.leader_trail:  # below the action repeat: it records every env step
+        view = TrailObservation(view, env.obs_layout(cfg.learner))
     if cfg.mode == "residual" and cfg.residual.gate:
         gate = ThreatGate(env.obs_layout(cfg.learner), cfg.residual.gate_params())
         view = GatedRepeat(view, gate, cfg.env.action_repeat)

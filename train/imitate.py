@@ -19,9 +19,12 @@ dataset's suite with the expert relabelling every decision (``agents.imitation.d
 retrains on the aggregate. ``--algo recurrent_ppo`` (sb3-contrib's ``RecurrentPPO``) gives it
 an LSTM (``--lstm-hidden``) before those layers, which carries state over the episode as the
 stateful expert does; it is then cloned on the demonstrations as sequences of decisions,
-through windows of ``--seq-len`` decisions (``agents.imitation.sequences``).
+through windows of ``--seq-len`` decisions (``agents.imitation.sequences``). ``--leader-trail``
+(a rover learner) appends the leader's flown path, recorded every env step, to each frame
+(``agents.imitation.trail``): the rover expert follows that path, which no stack holds.
 
-``--out`` is a model folder (``config.yaml`` with ``env.history`` and ``env.history_stride``,
+``--out`` is a model folder (``config.yaml`` with ``env.history``, ``env.history_stride`` and
+``env.leader_trail``,
 ``model.zip``, ``vecnormalize.npz``) that ``agents.sb3.load_policy`` and ``python -m eval
 --policy`` load, holding the final policy; the stages are model folders too (``bc/``,
 ``dagger-1/``, ...), and ``imitation.json`` records the data sizes, losses, action errors and
@@ -57,6 +60,7 @@ from agents.imitation.data import (
     open_dataset,
 )
 from agents.imitation.history import check_history, stacked_space
+from agents.imitation.trail import LeaderTrail
 from agents.sb3 import CONFIG_NAME, MODEL_NAME, RECURRENT, STATS_NAME
 from train.collect import DEFAULT_ROOT, make_view
 from train.config import LEARNERS, EnvSection, TrainConfig
@@ -82,6 +86,8 @@ class Plan:
     history_stride: int
     """Decisions between the stacked frames."""
     action_repeat: int
+    leader_trail: bool
+    """Append the leader's path to each frame (``agents.imitation.trail``)."""
     net_arch: list[int]
     lstm_hidden: int
     """Hidden size of a ``recurrent_ppo`` learner's LSTM (unused otherwise)."""
@@ -110,6 +116,11 @@ def parser() -> argparse.ArgumentParser:
         help="decisions between stacked frames (default: the dataset's, else 1)",
     )
     p.add_argument("--action-repeat", type=int, default=EnvSection.action_repeat)
+    p.add_argument(
+        "--leader-trail",
+        action="store_true",
+        help="a rover learner also sees its leader's flown path (agents.imitation.trail)",
+    )
     p.add_argument("--net-arch", default="64,64", help="hidden widths, e.g. 256,256")
     p.add_argument(
         "--lstm-hidden", type=int, default=128, help="recurrent_ppo: the LSTM's hidden size"
@@ -161,6 +172,8 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
     stride = info.get("history_stride", 1) if args.history_stride is None else args.history_stride
     stride = check_history(stride, "--history-stride")
     repeat = check_history(args.action_repeat, "--action-repeat")
+    if args.leader_trail and not learner.startswith("rover"):
+        raise ValueError(f"--leader-trail is for a rover learner, not {learner}")
     bc = BCConfig(
         args.epochs, args.batch_size, args.lr, args.loss, seed=args.seed, seq_len=args.seq_len
     )
@@ -175,6 +188,7 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
         history=history,
         history_stride=stride,
         action_repeat=repeat,
+        leader_trail=args.leader_trail,
         net_arch=_net_arch(args.net_arch),
         lstm_hidden=check_history(args.lstm_hidden, "--lstm-hidden"),
         seed=args.seed,
@@ -200,7 +214,7 @@ def model_config(plan: Plan, folder: Path) -> dict[str, Any]:
         seed=plan.seed,
         out=str(folder),
         hyper={"policy_kwargs": network_kwargs(plan)},
-        env=EnvSection(action_repeat=plan.action_repeat),
+        env=EnvSection(action_repeat=plan.action_repeat, leader_trail=plan.leader_trail),
     )
     data = cfg.to_dict() | record()
     data["env"]["history"] = plan.history
@@ -247,17 +261,23 @@ def clone(plan: Plan, demos: Demonstrations, obs_space: Any, act_space: Any) -> 
 
 def imitate(plan: Plan) -> list[dict[str, Any]]:
     """BC then DAgger as planned; writes ``plan.out`` and returns the stage records."""
-    demos, _ = load_demonstrations(
-        plan.dataset,
-        plan.data_root,
-        plan.history,
-        plan.action_repeat,
-        plan.history_stride,
-        sequences=plan.algo == RECURRENT,
-    )
     view, expert = make_view(plan.learner, plan.suite, plan.time_limit_s)
     try:
-        obs_space = stacked_space(view.observation_space, plan.history)
+        layout = view.env.obs_layout(plan.learner)
+        trail = LeaderTrail(layout) if plan.leader_trail else None
+        demos, _ = load_demonstrations(
+            plan.dataset,
+            plan.data_root,
+            plan.history,
+            plan.action_repeat,
+            plan.history_stride,
+            sequences=plan.algo == RECURRENT,
+            trail_layout=layout if plan.leader_trail else None,
+        )
+        frame_space = (
+            view.observation_space if trail is None else trail.space(view.observation_space)
+        )
+        obs_space = stacked_space(frame_space, plan.history)
         model, stats, count, record = clone(plan, demos, obs_space, view.action_space)
         save_stage(model, stats, count, plan, plan.out / "bc")
         records = [record]
@@ -278,6 +298,7 @@ def imitate(plan: Plan) -> list[dict[str, Any]]:
             plan.action_repeat,
             on_round=saved,
             history_stride=plan.history_stride,
+            trail=trail,
         )
     finally:
         view.close()

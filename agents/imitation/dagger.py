@@ -29,6 +29,7 @@ import numpy as np
 from agents.imitation.bc import BCConfig, action_mse, behaviour_clone, predict_actions
 from agents.imitation.data import Demonstrations, sequence_starts
 from agents.imitation.history import FrameHistory, check_history
+from agents.imitation.trail import LeaderTrail
 from agents.sb3 import is_recurrent
 
 log = logging.getLogger(__name__)
@@ -88,13 +89,17 @@ def relabelled_rollout(
     rng: np.random.Generator,
     seed: int,
     history_stride: int = 1,
+    trail: LeaderTrail | None = None,
 ) -> Rollout:
     """One episode driven by ``act`` (stacked raw observation -> action) mixed with ``expert``
-    (see the module docstring); every decision's stacked observation labelled by the expert."""
+    (see the module docstring); every decision's stacked observation labelled by the expert.
+    ``trail``: the leader's path, appended to every env step's observation before stacking."""
     history, repeat = check_history(history), check_history(repeat, "action_repeat")
     stack = FrameHistory(history, history_stride)
     obs, _ = env.reset(seed=seed)
     expert.reset()
+    if trail is not None:
+        trail.reset()
     if hasattr(act, "reset"):
         act.reset()
     observations, labels = [], []
@@ -102,8 +107,9 @@ def relabelled_rollout(
     by_expert, n_expert, info = False, 0, {}
     for t in range(MAX_EPISODE_STEPS):
         label = np.asarray(expert.predict(obs)[0], dtype=np.float32)
+        frame = obs if trail is None else trail.push(obs)
         if t % repeat == 0:
-            stacked = stack.push(obs)
+            stacked = stack.push(frame)
             observations.append(stacked)
             labels.append(label)
             by_expert = bool(rng.random() < beta)
@@ -150,10 +156,11 @@ def dagger(
     repeat: int,
     on_round: Callable[[int, dict[str, Any]], None] | None = None,
     history_stride: int = 1,
+    trail: LeaderTrail | None = None,
 ) -> tuple[Demonstrations, list[dict[str, Any]]]:
     """``cfg.rounds`` DAgger rounds on ``policy`` (trained in place), starting from ``data``
     (normally the demonstrations it was cloned on, stacked with the same ``history``,
-    ``history_stride`` and ``repeat``); the aggregated data and one record per round.
+    ``history_stride``, ``repeat`` and ``trail``); the aggregated data and one record per round.
     ``on_round(r, record)`` runs after each retraining (e.g. to save the stage)."""
     records = []
     rng = np.random.default_rng([cfg.seed, 7])
@@ -165,7 +172,7 @@ def dagger(
             seed = cfg.seed + r * cfg.episodes_per_round + i
             rollouts.append(
                 relabelled_rollout(
-                    env, expert, act, history, repeat, beta, rng, seed, history_stride
+                    env, expert, act, history, repeat, beta, rng, seed, history_stride, trail
                 )
             )
         new = [ro.pairs for ro in rollouts]

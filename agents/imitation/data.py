@@ -33,6 +33,8 @@ from typing import Any
 import numpy as np
 
 from agents.imitation.history import check_history, stack_episode
+from agents.imitation.trail import trail_episode
+from hetswarm_marl.envs.layout import ObsLayout
 
 INFO_KEY = "hetswarm"
 """The dataset metadata key holding ``dataset_info``."""
@@ -150,12 +152,18 @@ def sequence_starts(n: int) -> np.ndarray:
 
 
 def episode_pairs(
-    episode: Any, history: int, stride: int, repeat: int | None = None
+    episode: Any,
+    history: int,
+    stride: int,
+    repeat: int | None = None,
+    trail_layout: ObsLayout | None = None,
 ) -> Demonstrations:
     """One recorded episode as pairs: the stacked observation before each step and the
     expert's action at that step (the final observation has no action). With ``repeat`` (a
     recurrent learner's action repeat), the pairs are ``repeat`` sequences of decisions, one
-    per phase: steps ``p, p + repeat, ...`` for ``p = 0 .. repeat - 1``."""
+    per phase: steps ``p, p + repeat, ...`` for ``p = 0 .. repeat - 1``. ``trail_layout``: the
+    learner's observation layout, to append its leader's path to every frame
+    (``agents.imitation.trail``)."""
     obs = np.asarray(episode.observations, dtype=np.float32)
     actions = np.asarray(episode.actions, dtype=np.float32)
     if obs.ndim != 2 or actions.ndim != 2 or len(obs) != len(actions) + 1:
@@ -163,7 +171,8 @@ def episode_pairs(
             f"episode {episode.id}: expected T+1 observations and T actions of one Box agent, "
             f"got {obs.shape} and {actions.shape}"
         )
-    stacked = stack_episode(obs[:-1], history, stride)
+    frames = obs[:-1] if trail_layout is None else trail_episode(trail_layout, obs[:-1])
+    stacked = stack_episode(frames, history, stride)
     if repeat is None:
         return Demonstrations(stacked, actions)
     order = np.argsort(np.arange(len(actions)) % repeat, kind="stable")  # phase by phase
@@ -180,18 +189,22 @@ def load_demonstrations(
     stride: int = 1,
     history_stride: int = 1,
     sequences: bool = False,
+    trail_layout: ObsLayout | None = None,
 ) -> tuple[Demonstrations, dict[str, Any]]:
     """Every step of every episode of a ``train.collect`` dataset as pairs whose observations
     stack ``history`` frames ``stride * history_stride`` env steps apart, and the dataset's
     ``hetswarm`` info. ``stride``: env steps per learner decision (its action repeat);
     ``history_stride``: decisions between the frames (``agents.imitation.history``).
     ``sequences``: as sequences of decisions (``episode_pairs`` with ``repeat = stride``), for
-    a recurrent learner."""
+    a recurrent learner. ``trail_layout``: the learner's observation layout, to append its
+    leader's path (``episode_pairs``)."""
     history, stride = check_history(history), check_history(stride, "stride")
     steps = stride * check_history(history_stride, "history_stride")
     dataset = open_dataset(dataset_id, root)
     repeat = stride if sequences else None
-    parts = [episode_pairs(ep, history, steps, repeat) for ep in dataset.iterate_episodes()]
+    parts = [
+        episode_pairs(ep, history, steps, repeat, trail_layout) for ep in dataset.iterate_episodes()
+    ]
     if not parts:
         raise ValueError(f"dataset {dataset_id!r} has no episodes")
     return Demonstrations.joined(parts), dataset_info(dataset)

@@ -16,6 +16,7 @@ import hetswarm_marl
 from agents.expert import make_expert_team
 from agents.imitation.bc import predict_actions
 from agents.imitation.history import FrameHistory, stack_episode
+from agents.imitation.trail import LeaderTrail, trail_episode, trail_size
 from agents.sb3 import algo_class, config_history_stride, load_policy, read_stats, read_weights
 from hetswarm_marl.scenarios.suites import get_suite
 from hetswarm_marl.wrappers import SingleAgentEnv
@@ -155,6 +156,63 @@ def test_imitate_refuses_an_existing_folder_and_a_wrong_learner(datasets, clone,
     assert imitate(datasets, other, "--history-stride", "0") == 2
     assert "--history-stride must be an integer >= 1" in capsys.readouterr().err
     assert not other.exists()
+
+
+def test_a_leader_trail_clone_records_it_and_loads_with_it(datasets, tmp_path):
+    """``--leader-trail``: the folder's config says so, the network sees each frame with the
+    trail appended, and the loaded policy pushes the trail every env step: its decisions are
+    the network's on frames built by hand that way."""
+    out = tmp_path / "trail"
+    assert imitate(datasets, out, "--rounds", "1", "--action-repeat", "2", "--leader-trail") == 0
+    assert yaml.safe_load((out / "config.yaml").read_text())["env"]["leader_trail"] is True
+    env, spec = _short_episode_env()
+    policy = load_policy(out, env, "rover_0")
+    n = env.observation_space("rover_0").shape[0]
+    assert policy.model.observation_space.shape == (2 * (n + trail_size()),)
+    trail, history = LeaderTrail(env.obs_layout("rover_0")), FrameHistory(2, 2)
+    stats = read_stats(out / "vecnormalize.npz")
+    team = make_expert_team(env)
+    obs, _ = env.reset(seed=0, options={"scenario": spec})
+    policy.reset()
+    steps, held = 0, None
+    while env.agents:
+        action = policy.predict(obs["rover_0"])[0]
+        frame = trail.push(obs["rover_0"])
+        if steps % 2 == 0:
+            held = predict_actions(policy.model, stats.normalize_obs(history.push(frame))[None])[0]
+        np.testing.assert_allclose(action, held, atol=1e-6)
+        actions = {a: team[a].predict(obs[a])[0] for a in env.agents if a != "rover_0"}
+        obs, *_ = env.step(actions | {"rover_0": action})
+        steps += 1
+    assert steps > 4
+
+
+@pytest.mark.parametrize(
+    "over, message",
+    [
+        ({"learner": "drone_0"}, "replace-mode rover learner"),
+        ({"mode": "residual"}, "replace-mode rover learner"),
+        ({"env": {"leader_trail": "yes"}}, "env.leader_trail must be true or false"),
+        ({"num_envs": 4}, "does not support env.leader_trail"),
+    ],
+)
+def test_a_leader_trail_where_it_cannot_work_is_refused(tmp_path, over, message):
+    raw = merge(load_yaml("train/configs/smoke.yaml"), {"out": str(tmp_path / "x")})
+    raw = merge(raw, {"mode": "replace", "learner": "rover_0", "env": {"leader_trail": True}})
+    with pytest.raises(ValueError, match=message):
+        TrainConfig.from_dict(merge(raw, over))
+
+
+def test_a_folder_with_a_bad_leader_trail_is_refused(clone, tmp_path):
+    folder = tmp_path / "edited"
+    shutil.copytree(clone, folder)
+    cfg = yaml.safe_load((folder / "config.yaml").read_text())
+    env, _ = _short_episode_env()
+    for value, message in ((1, "env.leader_trail must be true or false"), (True, "do not match")):
+        cfg["env"]["leader_trail"] = value
+        (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
+        with pytest.raises(ValueError, match=message):
+            load_policy(folder, env, "rover_0")
 
 
 # --- RL fine-tuning from the clone ----------------------------------------------------------
@@ -325,12 +383,17 @@ def test_a_folder_without_a_history_stride_loads_with_consecutive_frames(clone, 
     assert (policy.history.k, policy.history.stride, policy.repeat) == (2, 1, 2)
 
 
-def test_training_view_and_deployed_policy_stack_the_same_frames(tmp_path):
+@pytest.mark.parametrize("trail", [False, True], ids=["frames", "leader-trail"])
+def test_training_view_and_deployed_policy_stack_the_same_frames(tmp_path, trail):
     """Action repeat 2, history 3, stride 4: over an episode, the training view (what
     ``train.envs`` builds) shows the learner the stacked vectors that the deployed
     ``SB3Policy`` of the saved run decides on when fed the same raw observations, and both
-    are the loader's rows of the raw frames (``stack_episode`` with stride 2 * 4 env steps)."""
-    over = {"env": {"action_repeat": 2, "history": 3, "history_stride": 4, "time_limit_s": 1.0}}
+    are the loader's rows of the raw frames (``stack_episode`` with stride 2 * 4 env steps).
+    With ``env.leader_trail`` every frame carries the leader's path, recorded at every env
+    step in all three (``episode_pairs``' ``trail_episode`` offline)."""
+    limit = 4.0 if trail else 1.0  # the drone's climb over, it flies a path
+    env_over = {"action_repeat": 2, "history": 3, "history_stride": 4, "time_limit_s": limit}
+    over = {"env": env_over | {"leader_trail": trail}}
     out = tmp_path / "run"
     raw = merge(load_yaml("train/configs/smoke.yaml"), {"out": str(out), "mode": "replace"})
     cfg = TrainConfig.from_dict(merge(raw, {"learner": "rover_0", **over}))
@@ -342,7 +405,7 @@ def test_training_view_and_deployed_policy_stack_the_same_frames(tmp_path):
     assert yaml.safe_load((out / "config.yaml").read_text())["env"]["history_stride"] == 4
 
     view = make_single_env(cfg, monitor=False)
-    inner = view.env.env
+    inner = view.env.env.env if trail else view.env.env
     assert isinstance(inner, SingleAgentEnv)
     frames: list[np.ndarray] = []
     inner_reset, inner_step = inner.reset, inner.step
@@ -382,5 +445,9 @@ def test_training_view_and_deployed_policy_stack_the_same_frames(tmp_path):
     for frame in frames[:-1]:  # the observations an action was taken on
         policy.predict(frame)
     np.testing.assert_array_equal(np.stack(deployed), np.stack(trained))
-    offline = stack_episode(np.stack(frames[:-1]), 3, stride=8)[::2]
+    raw = np.stack(frames[:-1])
+    n = raw.shape[1]
+    assert np.stack(trained).shape[1] == 3 * (n + (trail_size() if trail else 0))
+    recorded = trail_episode(inner.env.obs_layout("rover_0"), raw) if trail else raw
+    offline = stack_episode(recorded, 3, stride=8)[::2]
     np.testing.assert_array_equal(offline, np.stack(trained))
