@@ -84,6 +84,7 @@ def build_model(plan: RunPlan, venv: Any) -> Any:
                 action_repeat=cfg.env.action_repeat,
                 history=cfg.env.history,
                 history_stride=cfg.env.history_stride,
+                leader_trail=cfg.env.leader_trail,
             )
         return model
     model = cls.load(str(plan.checkpoint), env=venv, device="cpu")

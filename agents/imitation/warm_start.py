@@ -4,9 +4,10 @@
 SB3 model and its observation statistics into the run's ``VecNormalize``, so the first
 decisions of the run are the folder's policy's. Nothing is unpickled: the weights are the
 zip's ``policy.pth`` (``agents.sb3.read_weights``), the statistics ``vecnormalize.npz``.
-The folder must be a ``replace`` model of the same algorithm, learner, action repeat and
-observation history (frames and their stride; the stride is not compared for a single frame),
-with the same layer widths; any difference is a ``ValueError`` naming it.
+The folder must be a ``replace`` model of the same algorithm, learner, action repeat,
+observation history (frames and their stride; the stride is not compared for a single frame)
+and leader trail (``env.leader_trail``), with the same layer widths; any difference is a
+``ValueError`` naming it.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from agents.sb3 import (
     config_history,
     config_history_stride,
     config_repeat,
+    config_trail,
     read_config,
     read_stats,
     read_weights,
@@ -39,6 +41,7 @@ def _check_recorded(cfg: dict, expected: dict[str, Any], where: Path) -> None:
         "env.action_repeat": config_repeat(cfg),
         "env.history": config_history(cfg),
         "env.history_stride": _effective_stride(config_history(cfg), config_history_stride(cfg)),
+        "env.leader_trail": config_trail(cfg),
     }
     wrong = [f"{k}: {got[k]!r} (this run: {v!r})" for k, v in expected.items() if got[k] != v]
     if wrong:
@@ -106,6 +109,7 @@ def init_from_model(
     action_repeat: int,
     history: int = 1,
     history_stride: int = 1,
+    leader_trail: bool = False,
 ) -> None:
     """Load the policy of the model folder ``path`` into ``model`` and its observation
     statistics into ``venv`` (see the module docstring)."""
@@ -118,6 +122,7 @@ def init_from_model(
         "env.action_repeat": action_repeat,
         "env.history": history,
         "env.history_stride": _effective_stride(history, history_stride),
+        "env.leader_trail": leader_trail,
     }
     _check_recorded(cfg, expected, cfg_path)
     state = read_weights(algo, model_path)

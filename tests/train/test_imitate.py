@@ -316,6 +316,7 @@ def test_a_bad_critic_warmup_is_named(tmp_path, over, message):
         ("flat_clone", {"algo": "sac", "hyper": {"learning_starts": 8}}, "algo: 'ppo'"),
         ("flat_clone", {"env": {"action_repeat": 3}}, "env.action_repeat: 2"),
         ("flat_clone", {"learner": "drone_0"}, "learner: 'rover_0'"),
+        ("flat_clone", {"env": {"leader_trail": True}}, "env.leader_trail: False"),
         ("flat_clone", {"hyper": {"policy_kwargs": {"net_arch": [32]}}}, "net_arch"),
     ],
 )
