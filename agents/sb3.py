@@ -772,12 +772,9 @@ def policy_from_config(
     (``ObsStats``, a live ``VecNormalize``, or None)."""
     if cfg["mode"] == "replace":
         trail = LeaderTrail(env.obs_layout(agent)) if config_trail(cfg) else None
-        repeat, history, stride = (
-            config_repeat(cfg),
-            config_history(cfg),
-            config_history_stride(cfg),
+        return SB3Policy(
+            model, stats, config_repeat(cfg), config_history(cfg), config_history_stride(cfg), trail
         )
-        return SB3Policy(model, stats, repeat, history, stride, trail)
     from agents.expert import make_expert_team
 
     base = make_expert_team(env)[agent]

@@ -83,10 +83,10 @@ class LeaderTrail:
                 f"a leader trail reads rover observations of shape ({self.obs_size},), "
                 f"got {o.shape}"
             )
-        v = o.astype(np.float64).tolist()
-        px, py, c, s = v[self._pos], v[self._pos + 1], v[self._head], v[self._head + 1]
+        i, h, ld = self._pos, self._head, self._lead
+        px, py, c, s = float(o[i]), float(o[i + 1]), float(o[h]), float(o[h + 1])
         path = self._path
-        path.add(px + v[self._lead], py + v[self._lead + 1])
+        path.add(px + float(o[ld]), py + float(o[ld + 1]))
         length = path.length
         self._s = path.project(px, py, self._s - BACK_WINDOW, min(self._s + AHEAD_WINDOW, length))
         out = []
@@ -113,7 +113,9 @@ def trail_episode(layout: ObsLayout, observations: np.ndarray) -> np.ndarray:
     if obs.ndim != 2:
         raise ValueError(f"expected observations of shape (T, n), got {obs.shape}")
     trail = LeaderTrail(layout)
-    return np.stack([trail.push(row) for row in obs]) if len(obs) else obs
+    if not len(obs):
+        return np.empty((0, obs.shape[1] + trail.size), np.float32)
+    return np.stack([trail.push(row) for row in obs])
 
 
 class TrailObservation(gym.ObservationWrapper):

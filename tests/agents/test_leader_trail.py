@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import hetswarm_marl
-from agents.imitation.trail import OFFSETS, LeaderTrail, trail_size
+from agents.imitation.trail import OFFSETS, LeaderTrail, trail_episode, trail_size
 from hetswarm_marl.envs.layout import drone_layout, rover_layout
 
 LAYOUT = rover_layout(k_obstacles=4, n_mates=1, diag=30.0, v_obs=3.0)
@@ -118,3 +118,8 @@ def test_a_drone_layout_or_a_wrong_observation_is_refused():
         LeaderTrail(LAYOUT, offsets=(0.0, float("nan")))
     with pytest.raises(ValueError, match=rf"shape \({LAYOUT.size},\)"):
         LeaderTrail(LAYOUT).features(np.zeros(LAYOUT.size + 1, np.float32))
+
+
+def test_an_empty_recorded_episode_keeps_the_trails_width():
+    empty = trail_episode(LAYOUT, np.zeros((0, LAYOUT.size), np.float32))
+    assert empty.shape == (0, LAYOUT.size + trail_size())
