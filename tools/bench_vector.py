@@ -217,27 +217,38 @@ def bench_memory(n: int = 64) -> float:
     return per_world
 
 
-def bench_experts(batch: int = 16, calls: int = 500) -> dict[str, tuple[float, float]]:
-    """Per agent: (batched us per row at ``batch``, scalar us per call) on real observations."""
+def bench_experts(batch: int = 16, steps: int = 300) -> dict[str, tuple[float, float]]:
+    """Per agent: (batched us per row at ``batch``, scalar us per call), replaying ``steps``
+    recorded steps of real expert episodes (dense dynamic layouts) through fresh experts, so
+    their state (links, the leader's path, evasion) evolves as in a rollout; a frozen
+    observation repeated would time only the cheap, unchanging case."""
     from agents.batched import make_batched_expert_team
     from agents.expert import make_expert_team
 
     v = hetswarm_marl.vector_env(num_envs=batch, scenario="paper-dynamic-dense")
     obs, _ = v.reset(seed=0)
+    driver = make_batched_expert_team(v.envs[0], batch)
+    start = np.ones(batch, bool)
+    record = []
+    for _ in range(steps):
+        record.append(({a: o.copy() for a, o in obs.items()}, start))
+        acts = {a: driver[a].predict(obs[a], episode_start=start)[0] for a in obs}
+        obs, _, term, trunc, _ = v.step(acts)
+        start = np.logical_or(term["rover_0"], trunc["rover_0"])
     team = make_batched_expert_team(v.envs[0], batch)
-    for _ in range(40):  # real, mid-episode observations
-        obs = v.step({a: team[a].predict(obs[a])[0] for a in v.possible_agents})[0]
     scalar = make_expert_team(v.envs[0])
     out = {}
     for a in v.possible_agents:
         t0 = time.perf_counter()
-        for _ in range(calls):
-            team[a].predict(obs[a])
-        t_batched = (time.perf_counter() - t0) / calls
+        for frame, starts in record:
+            team[a].predict(frame[a], episode_start=starts)
+        t_batched = (time.perf_counter() - t0) / steps
         t0 = time.perf_counter()
-        for _ in range(calls):
-            scalar[a].predict(obs[a][0])
-        t_scalar = (time.perf_counter() - t0) / calls
+        for frame, starts in record:
+            if starts[0]:
+                scalar[a].reset()
+            scalar[a].predict(frame[a][0])
+        t_scalar = (time.perf_counter() - t0) / steps
         out[a] = (1e6 * t_batched / batch, 1e6 * t_scalar)
     v.close()
     return out
