@@ -739,7 +739,12 @@ def load_policy(path: str | Path, env: Any, agent: str, allow_pickle: bool = Fal
     """A ``Policy`` for ``agent`` in ``env`` from a run/model directory or a model zip.
 
     Nothing is unpickled unless ``allow_pickle`` (or ``HETSWARM_ALLOW_PICKLE=1``) is set; see
-    the module docstring."""
+    the module docstring. A folder holding ``ensemble.yaml`` is an ensemble of model folders
+    (``agents.ensemble``), each loaded here."""
+    from agents.ensemble import is_ensemble, load_ensemble
+
+    if is_ensemble(path):
+        return load_ensemble(path, agent, lambda m: load_policy(m, env, agent, allow_pickle))
     model_path, cfg_path = resolve(path)
     cfg = read_config(cfg_path)
     check_config(cfg, agent, cfg_path)

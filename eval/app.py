@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from eval.config import RunConfig
+from eval.provenance import record_software
 from eval.runner import run
 from eval.store import RunLock, make_out_dir, open_run, sort_records
 from eval.summary import markdown, summary_rows
@@ -37,7 +38,8 @@ def write_summary(out: Path, rows: list[dict], title: str = "Evaluation summary"
 
 
 def execute_run(cfg: RunConfig, tasks: list[EpisodeTask] | None = None) -> RunOutcome:
-    """Run (or resume) ``cfg`` into ``cfg.out`` and write its summary, then figures and video.
+    """Run (or resume) ``cfg`` into ``cfg.out`` and write its summary, then figures and video;
+    ``software.json`` records the versions behind the records (``eval.provenance``).
 
     The run holds ``cfg.out``'s lock throughout (``RunLocked`` if another run holds it). The
     summary is written before any picture, and a picture that fails is logged, never raised.
@@ -48,6 +50,7 @@ def execute_run(cfg: RunConfig, tasks: list[EpisodeTask] | None = None) -> RunOu
     make_out_dir(out)
     with RunLock(out):
         open_run(out, identity)
+        record_software(out)
         t0 = time.perf_counter()
         ran, records = run(cfg, tasks, out)
         elapsed = time.perf_counter() - t0

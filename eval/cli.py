@@ -30,6 +30,7 @@ from eval.policies import (
     preflight,
     valid_specs_text,
 )
+from eval.provenance import read_software, software_mismatch
 from eval.runner import BackendError
 from eval.store import EPISODES, RunMismatch, check_out_dir, record_problem, sort_records
 from eval.summary import overview_table, paired_markdown, paired_rows
@@ -310,6 +311,12 @@ def compare_command(argv: Sequence[str]) -> int:
     label_a = f"{args.run_a} ({a[0]['policies']})"
     label_b = f"{args.run_b} ({b[0]['policies']})"
     print(paired_markdown(rows, label_a, label_b))
+    mismatch = software_mismatch(read_software(args.run_a), read_software(args.run_b))
+    if mismatch:
+        print(
+            f"\nNote: the two runs were made on different software or machines ({mismatch}); "
+            "float-level differences alone can flip a learned policy's episodes."
+        )
     return 0
 
 

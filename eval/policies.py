@@ -8,7 +8,8 @@ A SPEC is one of
 - ``cbs[:PROFILE][,NAME=VALUE...]``: ``agents.cbs.make_cbs_team`` (planned per scenario), e.g.
   ``cbs:paper,grid.resolution=0.25``;
 - ``zero``, ``random``;
-- a path to a training run or model (``agents.sb3.load_policy(path, env, agent)``).
+- a path to a training run or model, or an ensemble folder of models (``ensemble.yaml``:
+  ``agents.ensemble``), loaded by ``agents.sb3.load_policy(path, env, agent)``.
 
 Values are converted by the parameter's annotated type. Every SPEC has one canonical text
 (``canonical_spec``): the default profile is left out, overrides are sorted by name and values
@@ -86,7 +87,8 @@ class PolicySpec:
 def valid_specs_text() -> str:
     return (
         "expert[:PROFILE][,NAME=VALUE...], cbs[:PROFILE][,NAME=VALUE...], zero, random, "
-        "or a path to a training run/model (--list-policies shows the profiles and NAMEs)"
+        "or a path to a training run/model or an ensemble folder (ensemble.yaml) "
+        "(--list-policies shows the profiles and NAMEs)"
     )
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import torch
 
+from agents.ensemble import is_ensemble, read_ensemble
 from agents.sb3 import CONFIG_NAME, read_config, resolve
 from eval.config import RunConfig
 from eval.policies import PolicyError, parse_assignments, preflight
@@ -38,6 +39,8 @@ BASELINE = "expert"
 
 
 def learner_of(path: str) -> str:
+    if is_ensemble(path):
+        return read_ensemble(path).learner
     _, cfg_file = resolve(path)
     return str(read_config(cfg_file)["learner"])
 
@@ -107,7 +110,7 @@ def difference_note(named: dict[str, list[dict]]) -> str:
 
 
 def _is_model(path: str) -> bool:
-    return (Path(path) / CONFIG_NAME).exists() or Path(path).is_file()
+    return (Path(path) / CONFIG_NAME).exists() or Path(path).is_file() or is_ensemble(path)
 
 
 def parse_policies(p: argparse.ArgumentParser, items: list[str]) -> dict[str, dict[str, str]]:

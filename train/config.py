@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agents.ensemble import is_ensemble
 from agents.residual.gate import GateParams
 from agents.sb3 import ALGOS, MODES, ON_POLICY
 from hetswarm_marl.config import RewardConfig, read_data_file
@@ -308,6 +309,11 @@ class TrainConfig:
             not isinstance(self.init_from, str) or not Path(self.init_from).exists()
         ):
             raise ValueError(f"init_from: no model folder at {_short(self.init_from)}")
+        if self.init_from is not None and is_ensemble(self.init_from):
+            raise ValueError(
+                f"init_from: {_short(self.init_from)} is an ensemble folder (ensemble.yaml); "
+                "start from one of its member folders"
+            )
 
     def _check_critic_warmup(self) -> None:
         if not _is_int(self.critic_warmup) or self.critic_warmup < 0:

@@ -97,3 +97,20 @@ def test_compare_refuses_runs_without_shared_episodes_or_records(tmp_path, capsy
     with pytest.raises(SystemExit):
         main(["compare", str(a), str(mixed)])
     assert "2 policy assignments" in capsys.readouterr().err
+
+
+def test_compare_notes_runs_made_on_other_software(tmp_path, capsys):
+    from eval.provenance import SOFTWARE, software_record
+
+    here = software_record()
+    other = {**here, "packages": {**here["packages"], "torch": "0.0-other"}}
+    a = _run(tmp_path, "a", _records("drone_0=A", A_WINS))
+    b = _run(tmp_path, "b", _records("drone_0=B", B_WINS))
+    (a / SOFTWARE).write_text(json.dumps([here]))
+    (b / SOFTWARE).write_text(json.dumps([here]))
+    assert main(["compare", str(a), str(b)]) == 0
+    assert "different software" not in capsys.readouterr().out
+    (b / SOFTWARE).write_text(json.dumps([other]))
+    assert main(["compare", str(a), str(b)]) == 0
+    out = capsys.readouterr().out
+    assert "different software or machines" in out and "torch 0.0-other" in out

@@ -333,6 +333,14 @@ def test_init_from_a_missing_folder_is_a_config_error(tmp_path):
         finetune_config(tmp_path / "ft", tmp_path / "none")
 
 
+def test_init_from_an_ensemble_folder_names_its_members(tmp_path):
+    folder = tmp_path / "ens"
+    (folder / "member-1").mkdir(parents=True)
+    (folder / "ensemble.yaml").write_text("learner: drone_0\nmembers: [member-1]\n")
+    with pytest.raises(ValueError, match="init_from: .*ensemble folder.*member"):
+        finetune_config(tmp_path / "ft", folder)
+
+
 @pytest.mark.parametrize(
     "key,value,message",
     [

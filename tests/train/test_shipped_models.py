@@ -27,6 +27,8 @@ MODELS = sorted(c.parent for c in (ROOT / "models").rglob("config.yaml"))
 """Every model folder, nested ones too (``models/team-residual/drone_0``)."""
 IDS = [".".join(p.relative_to(ROOT / "models").parts) for p in MODELS]
 REFERENCE = ROOT / "tests" / "data" / "shipped_models.npz"
+ENSEMBLES = sorted(e.parent for e in (ROOT / "models").rglob("ensemble.yaml"))
+"""Ensemble folders (``agents.ensemble``): their members are in ``MODELS``."""
 
 
 def key(path: Path) -> str:
@@ -37,8 +39,28 @@ def key(path: Path) -> str:
 def test_models_are_shipped():
     assert MODELS, "models/ holds no model directory"
     names = set(IDS)
-    assert {"team-residual.drone_0", "team-residual.rover_0", "replace-drone"} <= names
-    assert "replace-rover" in names
+    assert {"team-residual.drone_0", "team-residual.rover_0", "replace-rover"} <= names
+    assert ROOT / "models" / "replace-drone" in ENSEMBLES
+    assert {f"replace-drone.member-{i}" for i in (1, 2, 3)} <= names
+
+
+@pytest.mark.parametrize("folder", ENSEMBLES, ids=[p.name for p in ENSEMBLES])
+def test_shipped_ensemble_acts_as_the_mean_of_its_members(folder):
+    from agents.ensemble import read_ensemble
+
+    spec = read_ensemble(folder)
+    refs = [reference(key(m)) for m in spec.members]
+    env = hetswarm_marl.parallel_env(scenario="failure")
+    ensemble = load_policy(folder, env, spec.learner)
+    env.close()
+    got = []
+    for raw in refs[0]["raw_obs"]:
+        ensemble.reset()
+        got.append(ensemble.predict(raw)[0])
+    expected = np.clip(np.mean([r["action"] for r in refs], axis=0), -1, 1)
+    np.testing.assert_allclose(np.stack(got), expected, rtol=0, atol=1e-6)
+    spread = np.ptp([r["action"] for r in refs], axis=0).max()
+    assert spread > 1e-3, "the members act alike: the ensemble adds nothing"
 
 
 def reference(name: str) -> dict[str, np.ndarray]:

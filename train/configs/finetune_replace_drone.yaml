@@ -4,7 +4,7 @@
 # critic_warmup decisions only the value function learns (the clone's actor is frozen), so the
 # first policy updates use a value function fitted to the clone, not a random one.
 # Decisions at 48 Hz (action repeat 1) as the clone.
-# python -m train --config train/configs/finetune_replace_drone.yaml --init-from models/replace-drone --out runs/ft-drone
+# python -m train --config train/configs/finetune_replace_drone.yaml --init-from models/replace-drone/member-1 --out runs/ft-drone
 # (runs/ft-drone9, from runs/imitate-drone9/dagger-14: 22 min, no gain; models/replace-drone/README.md)
 algo: ppo
 mode: replace
