@@ -15,17 +15,15 @@ import yaml
 
 import hetswarm_marl
 from agents.ensemble import ENSEMBLE_NAME, EnsemblePolicy, read_ensemble
-from agents.sb3 import algo_class, learner_spaces, load_policy, save_stats
+from agents.sb3 import load_policy
+from tests.agents.model_folders import write_model_folder
 
 REPO = Path(__file__).resolve().parents[2]
 LEARNER = "drone_0"
 
 
 def _member(folder: Path, env, seed: int) -> Path:
-    """A replace-mode PPO drone model folder (random weights of ``seed``, statistics)."""
-    import gymnasium as gym
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
+    """A replace-mode PPO drone model folder (random weights and statistics of ``seed``)."""
     cfg = {
         "algo": "ppo",
         "mode": "replace",
@@ -34,23 +32,7 @@ def _member(folder: Path, env, seed: int) -> Path:
         "normalize": {"obs": True, "reward": False, "clip_obs": 5.0},
         "hyper": {"policy_kwargs": {"net_arch": [16]}},
     }
-    obs_space, act_space = learner_spaces(env, LEARNER, cfg)
-
-    class Spaces(gym.Env):
-        observation_space, action_space = obs_space, act_space
-
-    stats = VecNormalize(DummyVecEnv([Spaces]), norm_reward=False, clip_obs=5.0)
-    rng = np.random.default_rng(seed)
-    stats.obs_rms.mean = rng.normal(0.0, 1.0, obs_space.shape)
-    stats.obs_rms.var = rng.uniform(0.5, 2.0, obs_space.shape)
-    model = algo_class("ppo")(
-        "MlpPolicy", stats, seed=seed, device="cpu", policy_kwargs={"net_arch": [16]}
-    )
-    folder.mkdir(parents=True)
-    model.save(folder / "model.zip")
-    save_stats(stats, folder / "vecnormalize.npz")
-    (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
-    return folder
+    return write_model_folder(folder, env, cfg, seed=seed, stats_seed=seed)
 
 
 def _write(folder: Path, spec) -> Path:

@@ -14,7 +14,6 @@ import sys
 import zipfile
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
@@ -27,11 +26,10 @@ from agents.sb3 import (
     SB3Policy,
     algo_class,
     latest_checkpoint,
-    learner_spaces,
     load_policy,
-    save_stats,
     stats_for,
 )
+from tests.agents.model_folders import spaces_venv, write_model_folder
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -159,19 +157,6 @@ class TouchOnUnpickle:
         return (Path.touch, (self.marker,))
 
 
-class SpacesOnly(gym.Env):
-    """A stand-in env with a learner's spaces, to build and save SB3 models."""
-
-    def __init__(self, obs_space, act_space):
-        self.observation_space, self.action_space = obs_space, act_space
-
-    def reset(self, *, seed=None, options=None):
-        return self.observation_space.sample(), {}
-
-    def step(self, action):
-        return self.observation_space.sample(), 0.0, True, False, {}
-
-
 CASES = {  # algo -> (mode, learner, net_arch)
     "ppo": ("replace", "rover_0", {"pi": [32, 16], "vf": [24]}),
     "sac": ("residual", "drone_0", [32, 32]),
@@ -179,17 +164,9 @@ CASES = {  # algo -> (mode, learner, net_arch)
 }
 
 
-def _venv(obs_space, act_space):
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    return DummyVecEnv([lambda: SpacesOnly(obs_space, act_space)])
-
-
 def _model_dir(root: Path, algo: str, env) -> Path:
     """A model folder as training writes it: config.yaml, model.zip, .pkl and .npz statistics
     (non-trivial: random means and variances, clipping at 5)."""
-    from stable_baselines3.common.vec_env import VecNormalize
-
     mode, learner, net_arch = CASES[algo]
     cfg = {
         "algo": algo,
@@ -200,22 +177,7 @@ def _model_dir(root: Path, algo: str, env) -> Path:
         "normalize": {"obs": True, "reward": False, "clip_obs": 5.0},
         "hyper": {"policy_kwargs": {"net_arch": net_arch}},
     }
-    obs_space, act_space = learner_spaces(env, learner, cfg)
-    stats = VecNormalize(_venv(obs_space, act_space), norm_reward=False, clip_obs=5.0)
-    rng = np.random.default_rng(3)
-    stats.obs_rms.mean = rng.normal(0.0, 2.0, obs_space.shape)
-    stats.obs_rms.var = rng.uniform(0.05, 4.0, obs_space.shape)
-    extra = {} if algo == "ppo" else {"buffer_size": 64, "learning_starts": 0}
-    model = algo_class(algo)(
-        "MlpPolicy", stats, seed=0, device="cpu", policy_kwargs={"net_arch": net_arch}, **extra
-    )
-    out = root / algo
-    out.mkdir()
-    model.save(out / "model.zip")
-    stats.save(str(out / "vecnormalize.pkl"))
-    save_stats(stats, out / "vecnormalize.npz")
-    (out / "config.yaml").write_text(yaml.safe_dump(cfg))
-    return out
+    return write_model_folder(root / algo, env, cfg)
 
 
 @pytest.fixture(scope="module")
@@ -323,7 +285,7 @@ def test_safe_load_acts_as_sb3s_own_load(model_dirs, env, algo):
     net = _net(load_policy(folder, env, learner))
     model = algo_class(algo).load(str(folder / "model.zip"), device="cpu")
     obs_space, act_space = model.observation_space, model.action_space
-    stats = VecNormalize.load(str(folder / "vecnormalize.pkl"), _venv(obs_space, act_space))
+    stats = VecNormalize.load(str(folder / "vecnormalize.pkl"), spaces_venv(obs_space, act_space))
     stats.training = False
     rng = np.random.default_rng(7)
     scale = 3.0 * np.sqrt(stats.obs_rms.var)
