@@ -1,4 +1,5 @@
-"""EnsemblePolicy: several trained policies of one agent acting as one (their mean action).
+"""EnsemblePolicy: several trained policies of one agent acting as one (their mean action, or
+their medoid or median).
 
 A model folder holding ``ensemble.yaml`` instead of a ``config.yaml`` is an ensemble:
 
@@ -11,9 +12,18 @@ members: [member-1, member-2, member-3]
 ``members`` are model folders inside it (relative paths; nothing outside the ensemble's folder
 is read), each loaded by ``agents.sb3.load_policy`` as any model folder is (no pickle unless
 allowed, its own observation statistics, action repeat and history). Every env step each
-member predicts on the same observation and the ensemble returns the mean of their actions
-(clipped into ``Box(-1, 1)``): independently trained clones average out part of the errors
-each makes off the expert's states. Members are not ensembles themselves.
+member predicts on the same observation and the ensemble combines their actions (clipped
+into ``Box(-1, 1)``):
+
+- ``mean``: the mean action; independently trained clones average out part of the errors each
+  makes off the expert's states.
+- ``medoid``: the action of the member closest to the others (least summed Euclidean distance
+  to the other members' actions; the first such member on a tie): always one member's own
+  action, so two members that dodge an obstacle on opposite sides are never averaged into
+  going straight.
+- ``median``: the elementwise median.
+
+Members are not ensembles themselves.
 """
 
 from __future__ import annotations
@@ -29,7 +39,7 @@ import yaml
 from agents.base import Policy
 
 ENSEMBLE_NAME = "ensemble.yaml"
-COMBINES = ("mean",)
+COMBINES = ("mean", "medoid", "median")
 MAX_MEMBERS = 16
 MAX_FILE_BYTES = 1 << 16
 _KEYS = frozenset({"learner", "combine", "members"})
@@ -97,13 +107,29 @@ def _members(folder: Path, members: Any, where: Path) -> tuple[Path, ...]:
     return tuple(out)
 
 
-class EnsemblePolicy:
-    """The mean action of ``members`` (``Policy`` objects of one agent), every step."""
+def combine_actions(acts: np.ndarray, combine: str) -> np.ndarray:
+    """One action (float64) from the members' actions ``acts`` (members x action dims)."""
+    if combine == "mean":
+        return np.mean(acts, axis=0, dtype=np.float64)
+    if combine == "median":
+        return np.median(acts.astype(np.float64), axis=0)
+    if combine == "medoid":
+        a = acts.astype(np.float64)
+        spread = np.sqrt(((a[:, None, :] - a[None, :, :]) ** 2).sum(axis=-1)).sum(axis=1)
+        return a[int(np.argmin(spread))]
+    raise ValueError(f"combine {combine!r} is not one of {list(COMBINES)}")
 
-    def __init__(self, members: Sequence[Policy]):
+
+class EnsemblePolicy:
+    """The combined action of ``members`` (``Policy`` objects of one agent), every step."""
+
+    def __init__(self, members: Sequence[Policy], combine: str = "mean"):
         if not members:
             raise ValueError("EnsemblePolicy needs at least one member")
+        if combine not in COMBINES:
+            raise ValueError(f"combine {combine!r} is not one of {list(COMBINES)}")
         self.members = list(members)
+        self.combine = combine
 
     def predict(
         self,
@@ -116,8 +142,8 @@ class EnsemblePolicy:
             np.asarray(m.predict(observation, None, episode_start, deterministic)[0], np.float32)
             for m in self.members
         ]
-        mean = np.mean(acts, axis=0, dtype=np.float64)
-        return np.clip(mean, -1.0, 1.0).astype(np.float32), state
+        action = combine_actions(np.stack(acts), self.combine)
+        return np.clip(action, -1.0, 1.0).astype(np.float32), state
 
     def reset(self) -> None:
         for m in self.members:
@@ -133,4 +159,4 @@ def load_ensemble(
         raise ValueError(
             f"{Path(folder) / ENSEMBLE_NAME}: the ensemble is for {spec.learner!r}, not {agent!r}"
         )
-    return EnsemblePolicy([load_member(m) for m in spec.members])
+    return EnsemblePolicy([load_member(m) for m in spec.members], spec.combine)

@@ -31,6 +31,9 @@ CURVE_NAME = "learning_curve.png"
 COLUMNS = ("timesteps", "success_rate", "n")
 """The ``eval.csv`` columns a curve reads (decisions, success rate, episodes per point)."""
 INSTALL_HINT = "matplotlib is needed to draw learning curves: pip install -e '.[eval]'"
+RL_AXIS = "learner decisions"
+IMITATION_AXIS = "expert-labelled decisions trained on (BC, then DAgger)"
+"""The x axis of an imitation run's ``eval.csv`` (one with a ``stage`` column, ``train.stages``)."""
 
 
 @dataclass(frozen=True)
@@ -41,6 +44,8 @@ class Curve:
     decisions: tuple[int, ...]
     successes: tuple[int, ...]
     episodes: tuple[int, ...]
+    axis: str = RL_AXIS
+    """What ``decisions`` count."""
 
     @property
     def rates(self) -> list[float]:
@@ -95,7 +100,8 @@ def read_curve(path: Path, label: str | None = None) -> Curve:
     if label is None:
         label = str(csv_path.parent if csv_path.name == EVAL_NAME else csv_path)
     cols = list(zip(*points, strict=True)) if points else [(), (), ()]
-    return Curve(label, tuple(cols[0]), tuple(cols[1]), tuple(cols[2]))
+    axis = IMITATION_AXIS if "stage" in (reader.fieldnames or ()) else RL_AXIS
+    return Curve(label, tuple(cols[0]), tuple(cols[1]), tuple(cols[2]), axis)
 
 
 def _legend_label(curve: Curve) -> str:
@@ -117,7 +123,7 @@ def figure(curves: Sequence[Curve], title: str = "Learning curve") -> Any:
             curve.decisions, curve.rates, marker="o", ms=3, label=_legend_label(curve)
         )
         ax.fill_between(curve.decisions, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
-    ax.set_xlabel("learner decisions")
+    ax.set_xlabel(" / ".join(sorted({curve.axis for curve in curves})) or RL_AXIS)
     ax.set_ylabel("validation success (95% Wilson band)")
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)

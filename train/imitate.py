@@ -28,7 +28,10 @@ through windows of ``--seq-len`` decisions (``agents.imitation.sequences``). ``-
 ``model.zip``, ``vecnormalize.npz``) that ``agents.sb3.load_policy`` and ``python -m eval
 --policy`` load, holding the final policy; the stages are model folders too (``bc/``,
 ``dagger-1/``, ...), and ``imitation.json`` records the data sizes, losses, action errors and
-rollout outcomes of each stage.
+rollout outcomes of each stage. ``--val-episodes N`` then evaluates every stage on ``N`` episodes
+of the suite (eval run seed ``--val-seed``, the expert driving the other agents) and writes the
+run's learning curve, ``eval.csv`` and ``learning_curve.png`` (``train.stages``, which also does
+it for a finished run).
 """
 
 from __future__ import annotations
@@ -64,11 +67,11 @@ from agents.imitation.trail import LeaderTrail
 from agents.sb3 import CONFIG_NAME, MODEL_NAME, RECURRENT, STATS_NAME
 from train.collect import DEFAULT_ROOT, make_view
 from train.config import LEARNERS, EnvSection, TrainConfig
+from train.stages import SUMMARY_NAME, Validation, validate_stages
 
 log = logging.getLogger("train.imitate")
 
 ALGOS = ("ppo", "sac", "recurrent_ppo")
-SUMMARY_NAME = "imitation.json"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,6 +99,8 @@ class Plan:
     retrain: BCConfig
     """BC settings of each DAgger retraining (its own epochs)."""
     dagger: DAggerConfig
+    validation: Validation | None = None
+    """Evaluate every stage after the last (``train.stages``); None: do not."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -144,6 +149,15 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--dagger-seed", type=int, default=100_000, help="seed of the first rollout")
     p.add_argument("--suite", help="DAgger layouts (default: the dataset's suite)")
     p.add_argument("--time-limit", type=float, help="DAgger episode limit (default: dataset's)")
+    p.add_argument(
+        "--val-episodes",
+        type=int,
+        default=0,
+        help="evaluate every stage on this many episodes of the suite, for the learning curve "
+        "(0: none)",
+    )
+    p.add_argument("--val-seed", type=int, default=100, help="eval run seed of that evaluation")
+    p.add_argument("--val-workers", type=int, default=1, help="eval workers of that evaluation")
     return p
 
 
@@ -177,6 +191,7 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
     bc = BCConfig(
         args.epochs, args.batch_size, args.lr, args.loss, seed=args.seed, seq_len=args.seq_len
     )
+    time_limit = info.get("time_limit_s") if args.time_limit is None else args.time_limit
     return Plan(
         dataset=args.dataset,
         data_root=Path(args.data_root),
@@ -184,7 +199,7 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
         algo=args.algo,
         learner=learner,
         suite=args.suite or info["suite"],
-        time_limit_s=info.get("time_limit_s") if args.time_limit is None else args.time_limit,
+        time_limit_s=time_limit,
         history=history,
         history_stride=stride,
         action_repeat=repeat,
@@ -197,7 +212,18 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
         dagger=DAggerConfig(
             args.rounds, args.episodes_per_round, args.beta, args.beta_decay, args.dagger_seed
         ),
+        validation=_validation(args, time_limit),
     )
+
+
+def _validation(args: argparse.Namespace, time_limit: float | None) -> Validation | None:
+    """The stage evaluation of ``--val-*`` (under the DAgger rollouts' time limit)."""
+    if isinstance(args.val_episodes, int) and args.val_episodes == 0:
+        return None
+    try:
+        return Validation(args.val_episodes, args.val_seed, args.val_workers, None, time_limit)
+    except ValueError as exc:
+        raise ValueError(f"--val-episodes, --val-seed, --val-workers: {exc}") from None
 
 
 def model_config(plan: Plan, folder: Path) -> dict[str, Any]:
@@ -305,11 +331,13 @@ def imitate(plan: Plan) -> list[dict[str, Any]]:
     save_stage(model, stats, count, plan, plan.out)
     summary = {"dataset": plan.dataset, "plan": _jsonable(plan), "stages": records}
     (plan.out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2))
+    if plan.validation is not None:
+        validate_stages(plan.out, plan.validation)
     return records
 
 
 def _jsonable(plan: Plan) -> dict[str, Any]:
-    out = dataclasses.asdict(plan)
+    out = dataclasses.asdict(plan)  # the validation too (None when not asked for)
     return {k: str(v) if isinstance(v, Path) else v for k, v in out.items()}
 
 

@@ -4,7 +4,7 @@ learner: rover_0
 suite: paper-dynamic
 steps: 100000
 seed: 0
-out: runs/imitate-rover2
+out: runs/imitate-rover2r
 checkpoint_every: 50000
 torch_threads: 1
 progress_bar: true
@@ -16,6 +16,9 @@ hyper:
     - 256
 partners: {}
 init_from: null
+critic_warmup: 0
+num_envs: 1
+num_workers: 1
 env:
   action_repeat: 2
   reward: team
@@ -23,6 +26,7 @@ env:
   reward_weights: {}
   history: 8
   history_stride: 6
+  leader_trail: false
 residual:
   scale: 0.5
   include_base_action: true

@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 import hetswarm_marl
-from agents.ensemble import ENSEMBLE_NAME, EnsemblePolicy, read_ensemble
+from agents.ensemble import ENSEMBLE_NAME, EnsemblePolicy, combine_actions, read_ensemble
 from agents.sb3 import load_policy
 from tests.agents.model_folders import write_model_folder
 
@@ -78,6 +78,33 @@ def test_ensemble_acts_as_the_mean_of_its_members(ensemble, env):
         assert got.dtype == np.float32 and got.shape == (3,)
         np.testing.assert_allclose(got, each.mean(axis=0), atol=1e-6)
         assert np.ptp(each, axis=0).max() > 1e-3  # the members disagree
+
+
+@pytest.mark.parametrize("combine", ["medoid", "median"])
+def test_a_medoid_or_median_ensemble_combines_its_members_so(ensemble, env, tmp_path, combine):
+    folder = tmp_path / combine
+    shutil.copytree(ensemble, folder)
+    spec = {"learner": LEARNER, "combine": combine, "members": ["member-1", "member-2", "member-3"]}
+    policy = load_policy(_write(folder, spec), env, LEARNER)
+    members = [load_policy(folder / f"member-{k}", env, LEARNER) for k in (1, 2, 3)]
+    for obs in _observations(env, 5):
+        got, _ = policy.predict(obs)
+        each = [m.predict(obs)[0].astype(np.float64) for m in members]
+        if combine == "median":
+            np.testing.assert_allclose(got, np.median(each, axis=0), atol=1e-6)
+            continue
+        spread = [sum(float(np.linalg.norm(a - b)) for b in each) for a in each]
+        np.testing.assert_array_equal(got, each[spread.index(min(spread))].astype(np.float32))
+
+
+def test_a_medoid_never_averages_two_dodges_into_going_straight():
+    left, right, near_left = [0.8, 0.0, 0.0], [-0.8, 0.0, 0.0], [0.7, 0.1, 0.0]
+    acts = np.array([left, right, near_left], np.float32)
+    np.testing.assert_allclose(combine_actions(acts, "medoid"), near_left, atol=1e-7)
+    assert abs(combine_actions(acts, "mean")[0]) < 0.3  # the mean nearly cancels the dodge
+    np.testing.assert_allclose(combine_actions(acts, "median"), [0.7, 0.0, 0.0], atol=1e-7)
+    with pytest.raises(ValueError, match="combine"):
+        EnsemblePolicy([object()], combine="vote")
 
 
 def test_one_member_ensemble_is_that_member(ensemble, env, tmp_path):
