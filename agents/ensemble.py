@@ -34,9 +34,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from agents.base import Policy
+from hetswarm_marl.config import read_data_file
 
 ENSEMBLE_NAME = "ensemble.yaml"
 COMBINES = ("mean", "medoid", "median")
@@ -65,10 +65,7 @@ def read_ensemble(folder: str | Path) -> EnsembleSpec:
     where = folder / ENSEMBLE_NAME
     if where.stat().st_size > MAX_FILE_BYTES:
         raise ValueError(f"{where}: larger than {MAX_FILE_BYTES} bytes")
-    try:
-        raw = yaml.safe_load(where.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{where}: not valid YAML: {exc}") from exc
+    raw = read_data_file(where, "ensemble")  # nesting and alias-expansion limits too
     if not isinstance(raw, dict):
         raise ValueError(f"{where}: expected a mapping with keys {sorted(_KEYS)}")
     unknown = sorted(set(raw) - _KEYS, key=str)
@@ -76,10 +73,10 @@ def read_ensemble(folder: str | Path) -> EnsembleSpec:
         raise ValueError(f"{where}: unknown keys {unknown}; expected {sorted(_KEYS)}")
     learner = raw.get("learner")
     if not isinstance(learner, str) or not learner:
-        raise ValueError(f"{where}: learner must be an agent name, got {learner!r}")
+        raise ValueError(f"{where}: learner must be an agent name, got {learner!r:.80}")
     combine = raw.get("combine", "mean")
     if combine not in COMBINES:
-        raise ValueError(f"{where}: combine {combine!r} is not one of {list(COMBINES)}")
+        raise ValueError(f"{where}: combine {combine!r:.80} is not one of {list(COMBINES)}")
     return EnsembleSpec(learner, combine, _members(folder, raw.get("members"), where))
 
 
@@ -87,7 +84,8 @@ def _members(folder: Path, members: Any, where: Path) -> tuple[Path, ...]:
     """The member folders, each a distinct directory inside ``folder``."""
     if not isinstance(members, list) or not 1 <= len(members) <= MAX_MEMBERS:
         raise ValueError(
-            f"{where}: members must be a list of 1 to {MAX_MEMBERS} folder names, got {members!r}"
+            f"{where}: members must be a list of 1 to {MAX_MEMBERS} folder names, "
+            f"got {members!r:.80}"
         )
     root = folder.resolve()
     out: list[Path] = []

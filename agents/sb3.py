@@ -44,7 +44,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from agents.base import Policy
 from agents.imitation.history import FrameHistory, check_history, stacked_space
@@ -52,6 +51,7 @@ from agents.imitation.trail import LeaderTrail
 from agents.residual.compose import HeldPolicy, ResidualPolicy, residual_observation_space
 from agents.residual.gate import GateParams, ThreatGate
 from agents.residual.threat_view import ThreatView
+from hetswarm_marl.config import read_data_file
 
 log = logging.getLogger(__name__)
 
@@ -305,13 +305,12 @@ def is_recurrent(model: Any) -> bool:
 
 
 def read_config(path: Path) -> dict[str, Any]:
-    """The run config (YAML mapping) at ``path``; ValueError if absent or unreadable."""
+    """The run config (YAML mapping) at ``path``; ValueError if absent or unreadable. A model
+    folder is untrusted input: the file is read within ``read_data_file``'s size, nesting and
+    alias-expansion limits (a 1 GB file or an alias bomb fails fast, naming the file)."""
     if not path.is_file():
         raise ValueError(f"no {CONFIG_NAME} at {path.parent}: not a training run or model dir")
-    try:
-        cfg = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: not valid YAML: {exc}") from exc
+    cfg = read_data_file(path, "model config")
     if not isinstance(cfg, dict):
         raise ValueError(f"{path}: expected a mapping")
     return cfg

@@ -31,6 +31,9 @@ CURVE_NAME = "learning_curve.png"
 COLUMNS = ("timesteps", "success_rate", "n")
 """The ``eval.csv`` columns a curve reads (decisions, success rate, episodes per point)."""
 INSTALL_HINT = "matplotlib is needed to draw learning curves: pip install -e '.[eval]'"
+MAX_CSV_BYTES = 16 << 20
+"""An ``eval.csv`` is one short row per evaluation; a larger file (a shipped model's is
+untrusted) is refused before it is read."""
 RL_AXIS = "learner decisions"
 IMITATION_AXIS = "expert-labelled decisions trained on (BC, then DAgger)"
 """The x axis of an imitation run's ``eval.csv`` (one with a ``stage`` column, ``train.stages``)."""
@@ -91,6 +94,8 @@ def read_curve(path: Path, label: str | None = None) -> Curve:
         raise ValueError(
             f"{csv_path}: no such file (a run writes {EVAL_NAME} at its first evaluation)"
         )
+    if csv_path.stat().st_size > MAX_CSV_BYTES:
+        raise ValueError(f"{csv_path}: larger than {MAX_CSV_BYTES} bytes; not a run's eval.csv")
     with csv_path.open(newline="") as f:
         reader = csv.DictReader(f)
         missing = [c for c in COLUMNS if c not in (reader.fieldnames or ())]

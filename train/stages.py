@@ -28,8 +28,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from agents.sb3 import CONFIG_NAME, read_config
 from eval.app import execute_run
 from eval.config import RunConfig
 from eval.policies import PolicyError, parse_assignments
@@ -93,6 +92,8 @@ def read_stages(run: Path) -> list[Stage]:
         summary = json.loads(path.read_text())
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path}: not JSON: {exc}") from None
+    except RecursionError:
+        raise ValueError(f"{path}: nested too deeply; not an imitation summary") from None
     records = summary.get("stages") if isinstance(summary, dict) else None
     if not isinstance(records, list) or not records:
         raise ValueError(f"{path}: 'stages' must be a non-empty list")
@@ -120,13 +121,9 @@ def _stage(run: Path, record: Any, where: str) -> Stage:
 
 def run_settings(run: Path) -> tuple[str, str]:
     """(learner, suite) of ``run`` from its ``config.yaml``."""
-    path = Path(run) / "config.yaml"
-    try:
-        cfg = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ValueError(f"{path}: cannot read: {exc}") from None
-    learner = cfg.get("learner") if isinstance(cfg, dict) else None
-    suite = cfg.get("suite") if isinstance(cfg, dict) else None
+    path = Path(run) / CONFIG_NAME
+    cfg = read_config(path)  # within size, nesting and alias limits
+    learner, suite = cfg.get("learner"), cfg.get("suite")
     if learner not in AGENTS or not isinstance(suite, str):
         raise ValueError(f"{path}: needs 'learner' (one of {AGENTS}) and 'suite'")
     return learner, suite

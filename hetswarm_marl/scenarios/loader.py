@@ -97,7 +97,7 @@ def read_data_file(path: str | Path, what: str = "data") -> Any:
         ) from exc
     if path.suffix == ".json":
         return _parse_json(text, source)
-    return _parse_yaml(text, source, path.suffix.lstrip(".") or "YAML")
+    return _parse_yaml(text, source, path.suffix.lstrip(".").upper() or "YAML")
 
 
 def _parse_json(text: str, source: str) -> Any:

@@ -178,3 +178,22 @@ def test_train_compare_takes_an_ensemble_folder_for_its_learner(ensemble):
     from train.compare import assignment_of
 
     assert assignment_of(str(ensemble)) == {LEARNER: str(ensemble), "rover_0": "expert"}
+
+
+ALIAS_BOMB = (
+    "["
+    + ", ".join(
+        [f"&a0 [{', '.join(['x'] * 10)}]"]
+        + [f"&a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 9)]
+    )
+    + "]"
+)
+"""A flow list whose last entry expands to 10**9 strings."""
+
+
+def test_an_alias_bomb_in_ensemble_yaml_fails_fast(env, tmp_path):
+    """Without the alias limit, the error message's repr of ``learner`` never finished."""
+    folder = _write(tmp_path / "bomb", f"learner: {ALIAS_BOMB}\nmembers: [member-1]\n")
+    with pytest.raises(ValueError, match="ensemble.yaml.*aliases") as info:
+        load_policy(folder, env, LEARNER)
+    assert len(str(info.value)) < 1000

@@ -123,6 +123,32 @@ def test_missing_path_and_missing_config_are_clear_errors(env, tmp_path):
         load_policy(tmp_path, env, "drone_0")
 
 
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (
+            "".join(
+                [f"a0: &a0 [{', '.join(['x'] * 10)}]\n"]
+                + [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]\n" for i in range(1, 9)]
+            )
+            + "notes: *a8\n",
+            "config.yaml",
+        ),
+        ("# " + "x" * (2 << 20) + "\n", "bytes"),
+    ],
+    ids=["alias bomb", "2 MB"],
+)
+def test_a_hostile_model_config_fails_fast_naming_it(runs, env, tmp_path, extra, message):
+    """A downloaded model folder's config.yaml is read within size and alias limits."""
+    bad = tmp_path / "run"
+    shutil.copytree(runs["replace"], bad)
+    with (bad / "config.yaml").open("a") as f:
+        f.write(extra)
+    with pytest.raises(ValueError, match=message) as info:
+        load_policy(bad, env, "rover_0")
+    assert "config.yaml" in str(info.value) and len(str(info.value)) < 1000
+
+
 def test_zero_residual_policy_is_the_expert(env):
     class Zero:
         def predict(self, observation, state=None, episode_start=None, deterministic=True):

@@ -63,6 +63,11 @@ def test_cli_names_the_bad_file_row_and_column(tmp_path, capsys):
     (bad / "eval.csv").write_text("timesteps,n\n1000,10\n")
     assert curve.main([str(bad), "--out", out]) == 2
     assert "missing column(s) ['success_rate']" in capsys.readouterr().err
+    with (bad / "eval.csv").open("w") as f:  # a hostile shipped eval.csv: refused unread
+        f.write(HEADER)
+        f.truncate(curve.MAX_CSV_BYTES + 1)
+    assert curve.main([str(bad), "--out", out]) == 2
+    assert "larger than" in capsys.readouterr().err
     assert curve.main([str(bad), "--out", str(tmp_path / "x.nope")]) == 2
     with pytest.raises(SystemExit):
         curve.main([str(bad), "--out", out, "--label", "one", "--label", "two"])

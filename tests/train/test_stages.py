@@ -112,6 +112,8 @@ def test_a_second_call_resumes_and_loses_nothing(run):
         ('{"stages": []}', "non-empty list"),
         ('{"stages": [{"stage": "../elsewhere"}]}', "not found"),
         ('{"stages": [{"stage": "bc", "samples": -1}]}', "'samples'"),
+        ("[" * 200_000, "nested too deeply"),
+        ("x" * (5 << 20), "larger than 4 MiB"),
     ],
 )
 def test_a_run_without_good_stage_records_is_named(tmp_path, content, message):
