@@ -69,6 +69,9 @@ PICKLE_STATS_NAME = "vecnormalize.pkl"
 WEIGHTS_ENTRY = "policy.pth"
 ALLOW_PICKLE_ENV = "HETSWARM_ALLOW_PICKLE"
 MAX_WEIGHTS_BYTES = 1 << 30
+MAX_STATS_ENTRY_BYTES = 16 << 20
+"""An observation-statistics array is a few kB; a ``vecnormalize.npz`` entry that unpacks to
+more (a zip bomb in a downloaded model) is refused before it is decompressed."""
 STATS_FORMAT = 1
 CKPT_RE = re.compile(r"ckpt_(\d+)_steps\.zip$")
 
@@ -212,10 +215,20 @@ def save_stats(vecnormalize: Any, path: Path) -> None:
     tmp.replace(path)
 
 
+def _check_entry_sizes(path: Path, limit: int) -> None:
+    """ValueError if an entry of the zip (``.npz``) at ``path`` unpacks to more than ``limit``
+    bytes: checked from the zip's directory before anything is decompressed."""
+    with zipfile.ZipFile(path) as z:
+        for info in z.infolist():
+            if info.file_size > limit:
+                raise ValueError(f"entry {info.filename!r:.80} unpacks to {info.file_size} bytes")
+
+
 def read_stats(path: Path) -> ObsStats:
     """The observation statistics in ``path`` (written by ``save_stats``); ValueError if the
     file is unreadable, holds objects, or its values are not finite and consistent."""
     try:
+        _check_entry_sizes(path, MAX_STATS_ENTRY_BYTES)
         with np.load(path, allow_pickle=False) as z:
             raw = {k: z[k] for k in ("norm_obs", "obs_mean", "obs_var", "clip_obs", "epsilon")}
     except Exception as exc:  # zipfile, OSError, KeyError, object arrays (ValueError) alike

@@ -373,3 +373,16 @@ def test_training_writes_npz_statistics_beside_every_model(runs):
         for ckpt in ckpts:
             assert stats_for(ckpt) is not None, f"no .npz statistics for {ckpt.name}"
             assert stats_for(ckpt, ".pkl") is not None, "--resume reads the pickle"
+
+
+def test_a_zip_bomb_in_the_statistics_is_refused_before_unpacking(model_dirs, env, tmp_path):
+    """A 64 MB array of zeros packs into a small ``vecnormalize.npz``; the loader reads the
+    zip's directory and refuses it without decompressing."""
+    folder = _copy(model_dirs["ppo"], tmp_path / "bomb")
+    arrays = dict(np.load(folder / "vecnormalize.npz"))
+    arrays["obs_var"] = np.zeros(8 << 20)
+    np.savez_compressed(folder / "vecnormalize.npz", **arrays)
+    assert (folder / "vecnormalize.npz").stat().st_size < 1 << 20
+    message = r"vecnormalize.npz: entry 'obs_var.npy' unpacks to 671089\d\d bytes"
+    with pytest.raises(ValueError, match=message):
+        load_policy(folder, env, "rover_0")
