@@ -307,10 +307,12 @@ def imitate(plan: Plan) -> list[dict[str, Any]]:
         model, stats, count, record = clone(plan, demos, obs_space, view.action_space)
         save_stage(model, stats, count, plan, plan.out / "bc")
         records = [record]
+        write_summary(plan, records)
 
         def saved(r: int, rec: dict[str, Any]) -> None:
             save_stage(model, stats, count, plan, plan.out / f"dagger-{r}")
             records.append({"stage": f"dagger-{r}", **rec})
+            write_summary(plan, records)
 
         dagger(
             model.policy,
@@ -329,11 +331,20 @@ def imitate(plan: Plan) -> list[dict[str, Any]]:
     finally:
         view.close()
     save_stage(model, stats, count, plan, plan.out)
-    summary = {"dataset": plan.dataset, "plan": _jsonable(plan), "stages": records}
-    (plan.out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2))
     if plan.validation is not None:
         validate_stages(plan.out, plan.validation)
     return records
+
+
+def write_summary(plan: Plan, records: list[dict[str, Any]]) -> None:
+    """``imitation.json`` with the stages saved so far, replaced atomically after each stage:
+    a run stopped in round ``r`` keeps ``bc`` .. ``dagger-(r-1)``, which ``train.stages`` can
+    evaluate."""
+    summary = {"dataset": plan.dataset, "plan": _jsonable(plan), "stages": records}
+    path = plan.out / SUMMARY_NAME
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(summary, indent=2))
+    tmp.replace(path)
 
 
 def _jsonable(plan: Plan) -> dict[str, Any]:

@@ -119,9 +119,10 @@ def _stage(run: Path, record: Any, where: str) -> Stage:
     )
 
 
-def run_settings(run: Path) -> tuple[str, str]:
-    """(learner, suite) of ``run`` from its ``config.yaml``."""
-    path = Path(run) / CONFIG_NAME
+def run_settings(stage: Stage) -> tuple[str, str]:
+    """(learner, suite) of a run from its stage's ``config.yaml`` (the run's own is written
+    only when the run ends)."""
+    path = stage.folder / CONFIG_NAME
     cfg = read_config(path)  # within size, nesting and alias limits
     learner, suite = cfg.get("learner"), cfg.get("suite")
     if learner not in AGENTS or not isinstance(suite, str):
@@ -213,7 +214,7 @@ def validate_stages(run: Path, val: Validation = Validation()) -> list[dict[str,
     keeps the rows it has) and ``learning_curve.png``; return the rows."""
     run = Path(run)
     stages = read_stages(run)
-    learner, suite = run_settings(run)
+    learner, suite = run_settings(stages[0])
     suite = val.suite or suite
     rows: list[dict[str, Any]] = []
     for stage in stages:

@@ -139,3 +139,23 @@ def test_bad_validation_flags_are_refused_before_training(datasets, tmp_path, ca
     assert imitate(datasets, tmp_path / "out", *flags) == 2
     assert "--val-episodes" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_run_stopped_in_a_round_keeps_the_stages_before_it(datasets, tmp_path, monkeypatch):
+    """imitation.json is rewritten after every stage, so a run that dies in round 2 still
+    lists bc and dagger-1, and its curve can be drawn from them."""
+    import train.imitate as imitate_module
+
+    real = imitate_module.save_stage
+
+    def failing(model, stats, count, plan, folder):
+        if folder.name == "dagger-2":
+            raise OSError("No space left on device")
+        real(model, stats, count, plan, folder)
+
+    monkeypatch.setattr(imitate_module, "save_stage", failing)
+    out = tmp_path / "stopped"
+    assert imitate(datasets, out, "--rounds", "2", "--episodes-per-round", "1") == 2
+    assert [s.name for s in read_stages(out)] == ["bc", "dagger-1"]
+    rows = validate_stages(out, Validation(episodes=1, seed=3, time_limit_s=2.0))
+    assert [r["stage"] for r in rows] == ["bc", "dagger-1"]
