@@ -29,11 +29,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+MAX_COUNT = 4096
+"""Upper bound of a frame count, stride or repeat: an episode (60 s at 48 Hz) has 2,880 env
+steps, so more holds nothing more, and a model folder's ``env.history: 1000000000`` (untrusted
+input) would otherwise ask for hundreds of GiB."""
+
 
 def check_history(k: Any, name: str = "history") -> int:
-    """``k`` as an int >= 1; ValueError naming ``name`` otherwise."""
-    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
-        raise ValueError(f"{name} must be an integer >= 1, got {k!r:.40}")
+    """``k`` as an int in [1, ``MAX_COUNT``]; ValueError naming ``name`` otherwise."""
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or not 1 <= k <= MAX_COUNT:
+        raise ValueError(f"{name} must be an integer in [1, {MAX_COUNT}], got {k!r:.40}")
     return int(k)
 
 

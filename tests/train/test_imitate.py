@@ -154,7 +154,7 @@ def test_imitate_refuses_an_existing_folder_and_a_wrong_learner(datasets, clone,
     assert imitate(datasets, other, "--dataset", "test/none-v0") == 2
     assert "no Minari dataset" in capsys.readouterr().err
     assert imitate(datasets, other, "--history-stride", "0") == 2
-    assert "--history-stride must be an integer >= 1" in capsys.readouterr().err
+    assert "--history-stride must be an integer in [1, 4096]" in capsys.readouterr().err
     assert not other.exists()
 
 
@@ -348,6 +348,8 @@ def test_init_from_an_ensemble_folder_names_its_members(tmp_path):
         ("history", 3, "do not match"),
         ("history_stride", 0, "env.history_stride must be"),
         ("history_stride", "2", "env.hi"),
+        ("history", 10**9, r"env.history must be an integer in \[1, 4096\]"),  # not 320 GiB
+        ("history_stride", 10**12, r"env.history_stride must be an integer in \[1, 4096\]"),
     ],
 )
 def test_a_folder_whose_history_does_not_fit_is_refused(clone, tmp_path, key, value, message):
