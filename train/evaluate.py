@@ -50,8 +50,11 @@ def validation_tasks(cfg: TrainConfig, agents: Sequence[str]) -> list[EpisodeTas
         progress=False,
         figures=False,
     )
-    tasks = build_tasks(run)
-    limit = cfg.eval.time_limit_s
+    return with_time_limit(build_tasks(run), cfg.eval.time_limit_s)
+
+
+def with_time_limit(tasks: list[EpisodeTask], limit: float | None) -> list[EpisodeTask]:
+    """``tasks`` with every scenario's time limit set to ``limit`` (None: as they are)."""
     if limit is None:
         return tasks
     return [

@@ -24,7 +24,7 @@ import json
 import logging
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,10 +33,11 @@ from eval.app import execute_run
 from eval.config import RunConfig
 from eval.policies import PolicyError, parse_assignments
 from eval.runner import BackendError
-from eval.stats import wilson
 from eval.store import RunMismatch
-from eval.tasks import EpisodeTask, build_tasks
+from eval.tasks import build_tasks
+from train.config import LEARNERS
 from train.curve import CURVE_NAME, EVAL_NAME, write_run_curve
+from train.evaluate import summarize, with_time_limit
 
 log = logging.getLogger("train.stages")
 
@@ -57,7 +58,6 @@ STAGE_COLUMNS = (
 )
 """``eval.csv`` of an imitation run: ``timesteps`` are the expert-labelled decisions the stage
 was trained on; ``rollout_*`` the stage's own DAgger rollouts (blank for ``bc``)."""
-AGENTS = ("drone_0", "rover_0")
 
 
 @dataclass(frozen=True)
@@ -125,8 +125,8 @@ def run_settings(stage: Stage) -> tuple[str, str]:
     path = stage.folder / CONFIG_NAME
     cfg = read_config(path)  # within size, nesting and alias limits
     learner, suite = cfg.get("learner"), cfg.get("suite")
-    if learner not in AGENTS or not isinstance(suite, str):
-        raise ValueError(f"{path}: needs 'learner' (one of {AGENTS}) and 'suite'")
+    if learner not in LEARNERS or not isinstance(suite, str):
+        raise ValueError(f"{path}: needs 'learner' (one of {LEARNERS}) and 'suite'")
     return learner, suite
 
 
@@ -157,7 +157,7 @@ def validation_dir(run: Path, suite: str, seed: int) -> Path:
 def stage_config(stage: Stage, learner: str, suite: str, val: Validation, run: Path) -> RunConfig:
     """The eval run of one stage: ``learner`` = its folder, the expert elsewhere."""
     try:
-        team = parse_assignments([f"{learner}={stage.folder}"], AGENTS)
+        team = parse_assignments([f"{learner}={stage.folder}"], LEARNERS)
     except PolicyError as exc:
         raise ValueError(str(exc)) from None
     return RunConfig(
@@ -172,26 +172,14 @@ def stage_config(stage: Stage, learner: str, suite: str, val: Validation, run: P
     )
 
 
-def _tasks(cfg: RunConfig, time_limit_s: float | None) -> list[EpisodeTask]:
-    tasks = build_tasks(cfg)
-    if time_limit_s is None:
-        return tasks
-    return [replace(t, scenario=replace(t.scenario, time_limit_s=time_limit_s)) for t in tasks]
-
-
 def stage_row(stage: Stage, records: Sequence[dict]) -> dict[str, Any]:
-    """One ``eval.csv`` row: the stage's validation success with its Wilson 95 % interval."""
-    n = len(records)
-    k = sum(bool(r.get("success")) for r in records)
-    lo, hi = wilson(k, n)
+    """One ``eval.csv`` row: the stage's validation success with its Wilson 95 % interval
+    (``train.evaluate.summarize``, as the RL runs' validation rows)."""
+    row = summarize(records)
     return {
         "stage": stage.name,
         "timesteps": stage.pairs,
-        "success_rate": k / n if n else 0.0,
-        "ci_low": lo,
-        "ci_high": hi,
-        "n": n,
-        "successes": k,
+        **{k: row[k] for k in ("success_rate", "ci_low", "ci_high", "n", "successes")},
         "rollout_successes": stage.rollout_successes,
         "rollout_episodes": stage.rollout_episodes,
         "beta": stage.beta,
@@ -219,7 +207,7 @@ def validate_stages(run: Path, val: Validation = Validation()) -> list[dict[str,
     rows: list[dict[str, Any]] = []
     for stage in stages:
         cfg = stage_config(stage, learner, suite, val, run)
-        outcome = execute_run(cfg, _tasks(cfg, val.time_limit_s))
+        outcome = execute_run(cfg, with_time_limit(build_tasks(cfg), val.time_limit_s))
         rows.append(stage_row(stage, outcome.records))
         write_rows(run / EVAL_NAME, rows)
         log.info(
