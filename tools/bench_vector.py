@@ -4,7 +4,8 @@ Everything is measured in one run and the blocks are interleaved round by round 
 single env, vector env at each N), so a shared, noisy machine slows them alike; each figure is
 the median over rounds and only ratios of the same run are compared:
 - world-steps/s of ``vector_env`` for N = 1, 4, 16, 64 (random actions, default dynamic family)
-  and the single env's steps/s;
+  and the single env's steps/s, with the range of the speed-up over the rounds (each round's
+  single and vector blocks run back to back: the spread is the machine's noise);
 - world-steps/s of N = 16 and N = 64 worlds over 2 worker processes (``subproc_vector_env``),
   against the single env and the in-process env of the same N (on a machine with other work
   the workers share its cores: compare the load average printed at the end);
@@ -40,7 +41,6 @@ import hetswarm_marl  # noqa: E402
 SIZES = (1, 4, 16, 64)
 SUBPROC = ((16, 2), (64, 2))
 """(worlds, worker processes) of the ``subproc_vector_env`` blocks."""
-"""Worlds and worker processes of the subprocess block."""
 GOALS = {"speedup16": 2.0, "ratio": 1.5, "ppo": 2.0, "mb": 45.0, "expert_us": 5.0}
 
 
@@ -201,7 +201,11 @@ def bench_steps(sizes: tuple[int, ...], rounds: int, seconds: float) -> dict[str
                 samples["pass16"].append(blocks.pybullet_pass(16))
     finally:
         blocks.close()
-    return {k: statistics.median(v) for k, v in samples.items()}
+    out = {k: statistics.median(v) for k, v in samples.items()}
+    for n in sizes:  # the speed-up of each round (single / vector blocks measured together)
+        ratios = [s / v for s, v in zip(samples["single"], samples[f"vec{n}"], strict=True)]
+        out[f"spread{n}"] = (min(ratios), max(ratios))
+    return out
 
 
 def bench_memory(n: int = 64) -> float:
@@ -301,9 +305,9 @@ def rows(steps, mem, experts, ppo) -> list[tuple[str, str, str]]:
         speed = (1.0 / per) / single
         goal_s = f">= {GOALS['speedup16']}x" if n == 16 else ""
         goal_r = f"<= {GOALS['ratio']}x" if n == 16 else ""
-        out.append(
-            (f"vector N={n}: world-steps/s", f"{1.0 / per:.0f} ({speed:.2f}x single)", goal_s)
-        )
+        low, high = steps.get(f"spread{n}", (speed, speed))
+        value = f"{1.0 / per:.0f} ({speed:.2f}x single; rounds {low:.2f}-{high:.2f}x)"
+        out.append((f"vector N={n}: world-steps/s", value, goal_s))
         out.append((f"vector N={n}: cost per world-step / bare", f"{per / bare:.2f}x", goal_r))
         cycled = steps[f"bare{n}"]
         out.append(
