@@ -29,6 +29,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -176,8 +177,9 @@ class Blocks:
             v.close()
 
 
-def bench_steps(sizes: tuple[int, ...], rounds: int, seconds: float) -> dict[str, float]:
-    """Median seconds per (world-)step of each block over ``rounds`` interleaved rounds."""
+def bench_steps(sizes: tuple[int, ...], rounds: int, seconds: float) -> dict[str, Any]:
+    """Median seconds per (world-)step of each block over ``rounds`` interleaved rounds, and
+    ``spread{N}``: the (lowest, highest) speed-up of N worlds over the single env in a round."""
     blocks = Blocks(sizes, seconds)
     samples: dict[str, list[float]] = {"bare": [], "single": []}
     samples |= {f"{kind}{n}": [] for n in sizes for kind in ("vec", "bare")}
@@ -305,7 +307,7 @@ def rows(steps, mem, experts, ppo) -> list[tuple[str, str, str]]:
         speed = (1.0 / per) / single
         goal_s = f">= {GOALS['speedup16']}x" if n == 16 else ""
         goal_r = f"<= {GOALS['ratio']}x" if n == 16 else ""
-        low, high = steps.get(f"spread{n}", (speed, speed))
+        low, high = steps[f"spread{n}"]
         value = f"{1.0 / per:.0f} ({speed:.2f}x single; rounds {low:.2f}-{high:.2f}x)"
         out.append((f"vector N={n}: world-steps/s", value, goal_s))
         out.append((f"vector N={n}: cost per world-step / bare", f"{per / bare:.2f}x", goal_r))
