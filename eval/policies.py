@@ -7,6 +7,8 @@ A SPEC is one of
   name, e.g. ``expert:paper,impedance.stiffness=1.0``;
 - ``cbs[:PROFILE][,NAME=VALUE...]``: ``agents.cbs.make_cbs_team`` (planned per scenario), e.g.
   ``cbs:paper,grid.resolution=0.25``;
+- ``expert+check``: the expert with ``agents.residual.threat_check``'s scripted fast-obstacle
+  check on every drone (drones only; the rovers of its team run the expert);
 - ``zero``, ``random``;
 - a path to a training run or model, or an ensemble folder of models (``ensemble.yaml``:
   ``agents.ensemble``), loaded by ``agents.sb3.load_policy(path, env, agent)``.
@@ -37,13 +39,16 @@ log = logging.getLogger(__name__)
 
 CONFIGURABLE = ("expert", "cbs")
 """SPEC kinds that take ``[:PROFILE][,NAME=VALUE...]``."""
-NAMED_SPECS = ("expert", "cbs", "zero", "random")
+CHECKED = "expert+check"
+"""The expert drone with the scripted fast-obstacle check (drone agents only)."""
+NAMED_SPECS = ("expert", "cbs", CHECKED, "zero", "random")
 DEFAULT_SPEC = "expert"
 DEFAULT_PROFILE = "default"
 _HOOKS = {  # kind -> (modules tried in turn, attribute)
     "expert": (("agents.expert",), "make_expert_team"),
     "cbs": (("agents.cbs", "agents.cbs.team"), "make_cbs_team"),
     "path": (("agents.sb3",), "load_policy"),
+    CHECKED: (("agents.residual.threat_check",), "make_threat_check_team"),
 }
 _PROFILE_MODULES = {"expert": "agents.expert.profiles", "cbs": "agents.cbs.profiles"}
 """kind -> the module with its ``PROFILES``, ``parameter_names``, ``parse_override`` and
@@ -86,7 +91,8 @@ class PolicySpec:
 
 def valid_specs_text() -> str:
     return (
-        "expert[:PROFILE][,NAME=VALUE...], cbs[:PROFILE][,NAME=VALUE...], zero, random, "
+        "expert[:PROFILE][,NAME=VALUE...], cbs[:PROFILE][,NAME=VALUE...], expert+check (drones), "
+        "zero, random, "
         "or a path to a training run/model or an ensemble folder (ensemble.yaml) "
         "(--list-policies shows the profiles and NAMEs)"
     )
@@ -146,6 +152,12 @@ def check_spec(spec: str) -> None:
         _hook(parsed.kind)
 
 
+def check_agent(agent: str, spec: str) -> None:
+    """Raise ``PolicyError`` if ``spec`` cannot drive ``agent`` (``expert+check``: drones only)."""
+    if spec == CHECKED and not agent.startswith("drone"):
+        raise PolicyError(f"policy {CHECKED!r} is for drone agents, not {agent!r}")
+
+
 def parse_assignments(items: Sequence[str], agents: Sequence[str]) -> dict[str, str]:
     """``["drone_0=expert", ...]`` -> ``{agent: canonical SPEC}`` for every agent (default:
     expert)."""
@@ -159,6 +171,7 @@ def parse_assignments(items: Sequence[str], agents: Sequence[str]) -> dict[str, 
             raise PolicyError(f"unknown agent {agent!r}; valid: {list(agents)}")
         try:
             out[agent] = canonical_spec(spec)
+            check_agent(agent, out[agent])
         except PolicyError as exc:
             raise PolicyError(f"--policy {agent}: {exc}") from exc
     for spec in set(out.values()):
@@ -211,7 +224,8 @@ def build_team(
             out[agent] = ZeroPolicy(dim)
         elif spec.kind == "random":
             out[agent] = RandomPolicy(dim, seed=_agent_seed(seed, i))
-        elif spec.kind in CONFIGURABLE:
+        elif spec.kind in CONFIGURABLE or spec.kind == CHECKED:
+            check_agent(agent, spec.text)
             if spec.text not in teams:
                 teams[spec.text] = _make_team(spec, env, scenario)
             out[agent] = teams[spec.text][agent]
@@ -222,7 +236,7 @@ def build_team(
 
 def _make_team(spec: PolicySpec, env: Any, scenario: Any) -> dict[str, Policy]:
     factory = _hook(spec.kind)
-    args = (env,) if spec.kind == "expert" else (env, scenario)
+    args = (env,) if spec.kind in ("expert", CHECKED) else (env, scenario)
     if spec.is_default:
         return factory(*args)
     return factory(*args, profile=spec.profile, overrides=dict(spec.overrides))

@@ -242,7 +242,8 @@ class TrainConfig:
     """SB3 constructor arguments, merged over ``DEFAULT_HYPER[algo]``."""
     partners: dict[str, str] = field(default_factory=dict)
     """Trained policies (run or model paths) driving other agents, e.g. ``{drone_0:
-    models/gated-residual-drone}``; agents not listed run the expert."""
+    models/gated-residual-drone}``, or ``expert+check`` for a drone (``eval.policies``); agents
+    not listed run the expert."""
     init_from: str | None = None
     """A replace model folder (e.g. a clone from ``python -m train.imitate``) whose policy
     weights and observation statistics start a fresh run (``agents.imitation.warm_start``)."""
@@ -291,7 +292,8 @@ class TrainConfig:
             raise ValueError(f"out must be a directory path, got {_short(self.out)}")
         if not isinstance(self.partners, dict):
             raise ValueError(
-                f"partners must be a mapping agent -> path, got {_short(self.partners)}"
+                f"partners must be a mapping agent -> path (or expert+check), "
+                f"got {_short(self.partners)}"
             )
         check_hyper(self.algo, self.hyper)
         self._check_num_envs()
@@ -303,8 +305,7 @@ class TrainConfig:
             raise ValueError("env.leader_trail is for a replace-mode rover learner")
         for agent, path in (self.partners or {}).items():
             _one_of(agent, tuple(a for a in LEARNERS if a != self.learner), "partners agent")
-            if not isinstance(path, str) or not Path(path).exists():
-                raise ValueError(f"partners.{agent}: no run or model at {path!r}")
+            _check_partner(agent, path)
         if self.init_from is not None and (
             not isinstance(self.init_from, str) or not Path(self.init_from).exists()
         ):
@@ -379,6 +380,20 @@ class TrainConfig:
 
 RECORD_KEYS = frozenset({"expert_digest", "versions"})
 """Keys of a resolved config that record facts of the run rather than choose anything."""
+
+
+def _check_partner(agent: str, spec: Any) -> None:
+    """A partner is a run or model path, or ``expert+check`` for a drone."""
+    from eval.policies import CHECKED, PolicyError, check_agent
+
+    if spec == CHECKED:
+        try:
+            check_agent(agent, spec)
+        except PolicyError as exc:
+            raise ValueError(f"partners.{agent}: {exc}") from exc
+        return
+    if not isinstance(spec, str) or not Path(spec).exists():
+        raise ValueError(f"partners.{agent}: no run or model at {spec!r} (nor {CHECKED!r})")
 
 
 def _section(cls: type, values: dict[str, Any], where: str) -> Any:

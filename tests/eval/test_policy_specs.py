@@ -187,3 +187,25 @@ def test_list_policies_shows_profiles_and_names(capsys):
     text = capsys.readouterr().out
     for word in ("cbs profiles", "paper", "grid.resolution", "expert parameters", "impedance."):
         assert word in text, word
+
+
+def test_expert_check_drives_drones_only():
+    assert parse_spec("expert+check").kind == "expert+check"
+    assert not is_path_spec("expert+check")
+    assert parse_assignments(["drone_0=expert+check"], AGENTS) == {
+        "drone_0": "expert+check",
+        "rover_0": "expert",
+    }
+    with pytest.raises(PolicyError, match="'expert\\+check' takes no profile"):
+        parse_spec("expert+check:paper")
+    with pytest.raises(PolicyError, match="rover_0.*drone agents"):
+        parse_assignments(["rover_0=expert+check"], AGENTS)
+
+
+def test_expert_check_end_to_end(tmp_path, short_scenarios):
+    out = tmp_path / "checked"
+    argv = ["--scenario", short_scenarios[0], "--workers", "1", "--no-figures", "--no-progress"]
+    assert main(argv + ["--out", str(out), "--policy", "drone_0=expert+check"]) == 0
+    (rec,) = _records(out)
+    assert rec["policies"] == "drone_0=expert+check,rover_0=expert"
+    assert rec["drone_0.path_length_m"] > 0.3

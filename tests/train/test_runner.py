@@ -180,11 +180,23 @@ def test_a_trained_partner_drives_the_other_agent_in_training_and_compare(tmp_pa
         ({"drone_0": "runs/does-not-exist"}, "partners.drone_0: no run or model"),
         ({"rover_0": "."}, "unknown partners agent 'rover_0'"),  # the learner itself
         ({"tank_0": "."}, "unknown partners agent 'tank_0'"),
+        ({"drone_0": "expert+chek"}, "partners.drone_0: no run or model.*expert\\+check"),
     ],
 )
 def test_bad_partners_are_named(tmp_path, partners, match):
     with pytest.raises(ValueError, match=match):
         tiny(tmp_path / "p", learner="rover_0", partners=partners)
+
+
+def test_the_checked_expert_drone_can_partner_a_rover_learner(tmp_path):
+    from agents.residual.threat_check import ThreatCheckDrone
+    from train.envs import make_parallel_env, make_team
+
+    cfg = tiny(tmp_path / "r", learner="rover_0", partners={"drone_0": "expert+check"})
+    team = make_team(cfg, make_parallel_env())
+    assert isinstance(team["drone_0"], ThreatCheckDrone)
+    with pytest.raises(ValueError, match="partners.rover_0: .*drone agents"):
+        tiny(tmp_path / "d", learner="drone_0", partners={"rover_0": "expert+check"})
 
 
 def test_training_reward_weights_reach_the_env_and_bad_keys_are_named(tmp_path):
