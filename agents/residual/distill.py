@@ -129,10 +129,12 @@ class FitConfig:
     """Weight of a pair whose label corrects the expert (most gated steps keep its command)."""
 
     def __post_init__(self) -> None:
-        for name in ("epochs", "batch_size"):
+        for name, top in (("epochs", 10_000), ("batch_size", 1 << 20)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"distill.{name} must be an integer >= 1, got {value!r:.40}")
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= top:
+                raise ValueError(
+                    f"distill.{name} must be an integer in [1, {top}], got {value!r:.40}"
+                )
         for name in ("learning_rate", "correction_weight"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):

@@ -142,6 +142,24 @@ def test_a_short_run_writes_loadable_stages_and_its_curve(tmp_path, short_config
 
 
 @pytest.mark.parametrize(
+    ("flag", "value", "words"),
+    [
+        ("--epochs", "1000000000", "distill.epochs"),
+        ("--batch-size", "0", "distill.batch_size"),
+        ("--lr", "nan", "distill.learning_rate"),
+        ("--beta", "nan", "--beta"),
+        ("--episodes-per-round", "100000", "--episodes-per-round"),
+    ],
+)
+def test_bad_flags_are_named_before_anything_is_written(tmp_path, flag, value, words, capsys):
+    out = tmp_path / "x"
+    with pytest.raises(SystemExit):
+        distill.main(["--config", CONFIG, "--out", str(out), flag, value])
+    assert words in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
     ("change", "field"),
     [
         ({"normalize": {"obs": True}}, "normalize.obs"),
