@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from agents.base import Policy
@@ -541,6 +542,20 @@ def load_network(
     check_shapes((shape["obs_dim"],), (shape["act_dim"],), obs_space, act_space, agent, model_path)
     kwargs = policy_kwargs(cfg, algo, shape, cfg_path)
     return build_network(algo, state, obs_space, act_space, kwargs, model_path)
+
+
+class SpacesOnlyEnv(gym.Env):
+    """A stand-in env with a learner's spaces only, for SB3 calls that want an env but never
+    step it (building a model to save, ``VecNormalize.load``'s space check)."""
+
+    def __init__(self, observation_space: Any, action_space: Any):
+        self.observation_space, self.action_space = observation_space, action_space
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        return self.observation_space.sample(), {}
+
+    def step(self, action):
+        return self.observation_space.sample(), 0.0, True, False, {}
 
 
 # --- the opt-in pickle path -----------------------------------------------------------------

@@ -25,7 +25,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,6 +36,7 @@ from agents.sb3 import (  # noqa: E402
     MODEL_NAME,
     PICKLE_STATS_NAME,
     STATS_NAME,
+    SpacesOnlyEnv,
     algo_class,
     config_history,
     learner_spaces,
@@ -79,26 +79,13 @@ def convert(folder: Path) -> list[Path]:
     return written
 
 
-class _SpacesOnly(gym.Env):
-    """A stand-in env with the learner's spaces (``VecNormalize.load`` checks them)."""
-
-    def __init__(self, obs_space: Any, act_space: Any):
-        self.observation_space, self.action_space = obs_space, act_space
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        return self.observation_space.sample(), {}
-
-    def step(self, action):
-        return self.observation_space.sample(), 0.0, True, False, {}
-
-
 def sb3_reference_net(folder: Path, cfg: dict, env: Any, agent: str):
     """``obs -> action`` with SB3's own loader on the original (pickled) files."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     obs_space, act_space = learner_spaces(env, agent, cfg)
     model = algo_class(cfg["algo"]).load(str(folder / MODEL_NAME), device="cpu")
-    venv = DummyVecEnv([lambda: _SpacesOnly(obs_space, act_space)])
+    venv = DummyVecEnv([lambda: SpacesOnlyEnv(obs_space, act_space)])
     if (folder / PICKLE_STATS_NAME).is_file():
         stats = VecNormalize.load(str(folder / PICKLE_STATS_NAME), venv)
     else:  # written pickle-free from the start (train.imitate): SB3's normaliser, our numbers

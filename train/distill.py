@@ -24,7 +24,6 @@ best validation success, and ``distill.json`` the rollouts, losses and validatio
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 import logging
@@ -33,21 +32,28 @@ import time
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from agents.residual.distill import FitConfig, actor_function, fit, rollout
 from agents.residual.gate import ThreatGate
 from agents.residual.threat_check import ThreatCheckDrone
 from agents.residual.threat_view import ThreatView
-from agents.sb3 import CONFIG_NAME, MODEL_NAME, STATS_NAME, policy_class, policy_from_config
-from train.callbacks import CURVE_FIELDS, save_model
+from agents.sb3 import (
+    CONFIG_NAME,
+    MODEL_NAME,
+    STATS_NAME,
+    SpacesOnlyEnv,
+    policy_class,
+    policy_from_config,
+)
+from train.callbacks import save_model
 from train.config import TrainConfig, load_yaml, merge
-from train.curve import write_run_curve
+from train.curve import EVAL_NAME, write_run_curve
 from train.envs import SuiteSampler, make_parallel_env, make_team
 from train.evaluate import summarize, validate, validation_tasks
 from train.rundir import write_config
 from train.runner import record
+from train.stages import write_rows
 
 log = logging.getLogger(__name__)
 
@@ -99,19 +105,6 @@ def check_config(cfg: TrainConfig) -> None:
         raise ValueError(f"train.distill's teacher drives a drone, not learner {cfg.learner!r}")
 
 
-class _Spaces(gym.Env):
-    """Spaces only: lets SB3 build a SAC model around a trained policy to save it."""
-
-    def __init__(self, observation_space: Any, action_space: Any):
-        self.observation_space, self.action_space = observation_space, action_space
-
-    def reset(self, *, seed=None, options=None):  # pragma: no cover - never stepped
-        raise NotImplementedError
-
-    def step(self, action):  # pragma: no cover - never stepped
-        raise NotImplementedError
-
-
 def save_folder(policy: Any, folder: Path, cfg: TrainConfig) -> None:
     """``folder``: ``config.yaml`` and ``model.zip`` (an SB3 SAC zip holding ``policy``; no
     statistics file: observations are not normalised)."""
@@ -119,7 +112,7 @@ def save_folder(policy: Any, folder: Path, cfg: TrainConfig) -> None:
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     spaces = (policy.observation_space, policy.action_space)
-    venv = DummyVecEnv([lambda: _Spaces(*spaces)])
+    venv = DummyVecEnv([lambda: SpacesOnlyEnv(*spaces)])
     kwargs = cfg.hyperparameters().get("policy_kwargs", {})
     model = SAC("MlpPolicy", venv, policy_kwargs=kwargs, buffer_size=1, device="cpu", seed=cfg.seed)
     model.policy.load_state_dict(policy.state_dict())
@@ -139,7 +132,6 @@ class Distiller:
         self.cfg, self.schedule, self.fit_cfg, self.do_validate = cfg, schedule, fit_cfg, validate
         self.out = Path(cfg.out)
         self.env = make_parallel_env(cfg)
-        self.env.reset(seed=0)
         agent, res = cfg.learner, cfg.residual
         self.layout = self.env.obs_layout(agent)
         self.view = ThreatView(self.layout, min_speed=res.gate_min_speed)
@@ -156,7 +148,10 @@ class Distiller:
         self.labels = np.zeros((0, self.env.action_space(agent).shape[0]), np.float32)
         self.rng = np.random.default_rng(schedule.seed)
         self.stages: list[dict[str, Any]] = []
+        self.curve: list[dict[str, Any]] = []
+        """The ``eval.csv`` rows (``train.stages.STAGE_COLUMNS``, as an imitation run's)."""
         self.best: tuple[float, str] | None = None
+        """(validation success rate, stage) of the best stage so far."""
         self.t0 = time.time()
 
     def run(self) -> Path:
@@ -212,32 +207,26 @@ class Distiller:
         )
 
     def _validate(self, folder: Path, row: dict[str, Any]) -> dict[str, Any]:
-        env = make_parallel_env(self.cfg)
-        try:
-            tasks = validation_tasks(self.cfg, env.possible_agents)
-            policy = policy_from_config(
-                self.policy, None, env, self.cfg.learner, self.cfg.to_dict()
-            )
-            summary = summarize(validate(env, tasks, {self.cfg.learner: policy}))
-        finally:
-            env.close()
-        curve = {"timesteps": row["pairs"], "env_steps": "", "wall_s": row["wall_s"]} | summary
-        self._write_curve_row(row["stage"], curve)
-        key = (summary["success_rate"], row["stage"])
-        if self.best is None or key[0] > self.best[0]:
-            self.best = key
+        tasks = validation_tasks(self.cfg, self.env.possible_agents)
+        agent = self.cfg.learner
+        policy = policy_from_config(self.policy, None, self.env, agent, self.cfg.to_dict())
+        summary = summarize(validate(self.env, tasks, {agent: policy}))
+        self.curve.append(
+            {
+                "stage": row["stage"],
+                "timesteps": row["pairs"],
+                **{k: summary[k] for k in ("success_rate", "ci_low", "ci_high", "n", "successes")},
+                "rollout_successes": row["rollout_successes"],
+                "rollout_episodes": row["rollouts"],
+                "beta": row["beta"],
+            }
+        )
+        write_rows(self.out / EVAL_NAME, self.curve)
+        write_run_curve(self.out)
+        if self.best is None or summary["success_rate"] > self.best[0]:
+            self.best = (summary["success_rate"], row["stage"])
             _copy_folder(folder, self.out / "best")
         return {f"val_{k}": v for k, v in summary.items()}
-
-    def _write_curve_row(self, stage: str, row: dict[str, Any]) -> None:
-        path = self.out / "eval.csv"
-        new = not path.exists()
-        with path.open("a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=("stage", *CURVE_FIELDS), extrasaction="ignore")
-            if new:
-                w.writeheader()
-            w.writerow({"stage": stage} | row)
-        write_run_curve(self.out)
 
     def _write_summary(self) -> None:
         data = {

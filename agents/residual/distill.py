@@ -28,6 +28,7 @@ from agents.residual.compose import compose
 from agents.residual.gate import ThreatGate
 from agents.residual.threat_check import ThreatCheckDrone
 from agents.residual.threat_view import ThreatView
+from hetswarm_marl.envs.infos import termination_reason_name
 
 MAX_EPISODE_STEPS = 100_000
 """Refuse an episode longer than this (the env's time limit ends one far sooner)."""
@@ -113,8 +114,6 @@ def rollout(
 
 
 def _is_goal(reason: Any) -> bool:
-    from hetswarm_marl.envs.infos import termination_reason_name
-
     return termination_reason_name(reason) == "goal"
 
 
