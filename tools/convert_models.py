@@ -50,8 +50,11 @@ from agents.sb3 import (  # noqa: E402
 log = logging.getLogger("convert_models")
 
 MODELS = ROOT / "models"
-CLOSED_STEPS = (10, 40, 70, 100)
-"""Env steps whose (gate-closed) observations enter the reference."""
+CLOSED_STRIDE, CLOSED_SAMPLES = 10, 4
+"""Every ``CLOSED_STRIDE``-th step where no shipped model's gate is open (``CLOSED_GATE_M``)
+enters the reference, up to ``CLOSED_SAMPLES`` of them."""
+CLOSED_GATE_M = 4.0
+"""Reach (m) of the gate that must be closed at those steps: the widest of the models' gates."""
 OPEN_SAMPLES = 8
 OPEN_STRIDE = 5
 """Every ``OPEN_STRIDE``-th gate-open step is kept, up to ``OPEN_SAMPLES`` of them."""
@@ -88,6 +91,8 @@ def sb3_reference_net(folder: Path, cfg: dict, env: Any, agent: str):
     venv = DummyVecEnv([lambda: SpacesOnlyEnv(obs_space, act_space)])
     if (folder / PICKLE_STATS_NAME).is_file():
         stats = VecNormalize.load(str(folder / PICKLE_STATS_NAME), venv)
+    elif not (folder / STATS_NAME).is_file():  # trained without normalisation (train.distill)
+        stats = VecNormalize(venv, norm_obs=False, norm_reward=False)
     else:  # written pickle-free from the start (train.imitate): SB3's normaliser, our numbers
         saved = read_stats(folder / STATS_NAME)
         stats = VecNormalize(
@@ -95,9 +100,11 @@ def sb3_reference_net(folder: Path, cfg: dict, env: Any, agent: str):
         )
         stats.obs_rms.mean, stats.obs_rms.var = saved.mean.copy(), saved.var.copy()
     stats.training = False
+    normalize = stats.normalize_obs if (cfg.get("normalize") or {}).get("obs", True) else None
 
     def act(obs: np.ndarray) -> np.ndarray:
-        action, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
+        seen = normalize(obs) if normalize is not None else obs
+        action, _ = model.predict(seen, deterministic=True)
         return np.clip(np.asarray(action, np.float32), -1.0, 1.0)
 
     return act
@@ -107,29 +114,33 @@ def expert_samples(agent: str) -> dict[str, np.ndarray]:
     """Raw observations, the expert's actions and gate flags along expert-team episodes."""
     import hetswarm_marl
     from agents.expert import make_expert_team
-    from agents.residual.gate import ThreatGate
+    from agents.residual.gate import GateParams, ThreatGate
     from hetswarm_marl.scenarios.suites import get_suite
 
     env = hetswarm_marl.parallel_env(scenario="failure")
     gate = ThreatGate(env.obs_layout(agent))
+    wide = ThreatGate(env.obs_layout(agent), GateParams(max_distance=CLOSED_GATE_M))
     rows: list[tuple[np.ndarray, np.ndarray, bool]] = []
-    n_open = 0
+    n_open = n_closed = 0
     for i, spec in enumerate(get_suite("failure", MAX_EPISODES, seed=REFERENCE_SUITE_SEED)):
         team = make_expert_team(env)
         obs, _ = env.reset(seed=i, options={"scenario": spec})
         step, seen_open = 0, 0
-        while env.agents and n_open < OPEN_SAMPLES:
+        while env.agents and (n_open < OPEN_SAMPLES or n_closed < CLOSED_SAMPLES):
             actions = {a: team[a].predict(obs[a])[0] for a in env.agents}
             is_open = gate(obs[agent])
             seen_open += int(is_open)
-            closed_pick = i == 0 and step in CLOSED_STEPS and not is_open
-            open_pick = is_open and (seen_open - 1) % OPEN_STRIDE == 0
+            closed_pick = (
+                step % CLOSED_STRIDE == 0 and n_closed < CLOSED_SAMPLES and not wide(obs[agent])
+            )
+            open_pick = is_open and (seen_open - 1) % OPEN_STRIDE == 0 and n_open < OPEN_SAMPLES
             if closed_pick or open_pick:
                 rows.append((obs[agent].copy(), np.asarray(actions[agent]).copy(), is_open))
                 n_open += int(open_pick)
+                n_closed += int(closed_pick)
             obs, *_ = env.step(actions)
             step += 1
-        if n_open >= OPEN_SAMPLES:
+        if n_open >= OPEN_SAMPLES and n_closed >= CLOSED_SAMPLES:
             break
     env.close()
     raw, base, flags = (np.stack(c) for c in zip(*rows, strict=True))

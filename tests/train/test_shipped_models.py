@@ -3,8 +3,8 @@ as SB3's own loader of the original files does, with the threat gate open and cl
 
 The reference (``tests/data/shipped_models.npz``, written by ``python tools/convert_models.py
 --reference tests/data/shipped_models.npz``) holds, per model, observations recorded along an
-expert-team failure episode (four before the fast obstacle comes near, eight while it is within
-the gate's reach), the expert's action at each, and what SB3's ``load`` + ``VecNormalize.load``
+expert-team failure episodes (four where no fast obstacle is within 4 m, the widest model gate,
+eight while one is within the default gate's 2 m), the expert's action at each, and what SB3's ``load`` + ``VecNormalize.load``
 of the original pickles make of them.
 """
 
@@ -39,7 +39,12 @@ def key(path: Path) -> str:
 def test_models_are_shipped():
     assert MODELS, "models/ holds no model directory"
     names = set(IDS)
-    assert {"team-residual.drone_0", "team-residual.rover_0", "replace-rover"} <= names
+    assert {
+        "team-residual.drone_0",
+        "team-residual.rover_0",
+        "replace-rover",
+        "distill-drone",
+    } <= names
     assert ROOT / "models" / "replace-drone" in ENSEMBLES
     assert {f"replace-drone.member-{i}" for i in (1, 2, 3)} <= names
 
@@ -157,7 +162,9 @@ def test_shipped_policy_acts_as_recorded_with_the_gate_open_and_closed(path):
     if residual and policy.gate is not None:
         assert [policy.gate(o) for o in ref["raw_obs"]] == list(is_open)
         correction = np.abs(got - ref["base_action"]).max(axis=1)
-        assert np.all(correction[is_open] > 1e-2), "the residual must act while the gate is open"
+        # a residual distilled from a teacher that rarely corrects acts little where it
+        # would not, but never exactly nothing; a closed gate gives exactly the expert
+        assert np.all(correction[is_open] > 1e-4), "the residual must act while the gate is open"
         assert np.all(correction[~is_open] == 0), "a closed gate leaves the expert's action"
 
 
@@ -167,5 +174,10 @@ def test_shipped_model_without_its_statistics_is_refused(path, tmp_path):
     shutil.copytree(path, folder)
     for stats in folder.glob("vecnormalize.*"):
         stats.unlink()
+    if not read_config(folder / "config.yaml")["normalize"]["obs"]:
+        # trained on raw observations (train.distill): it needs no statistics and has none
+        assert not list(path.glob("vecnormalize.*"))
+        assert np.all(np.isfinite(load(folder).predict(reference(key(path))["raw_obs"][0])[0]))
+        return
     with pytest.raises(ValueError, match=f"{path.name}: config.yaml says observations are norm"):
         load(folder)
