@@ -290,34 +290,78 @@ def read_run(run: Path, parser: argparse.ArgumentParser) -> list[dict]:
 
 
 def compare_command(argv: Sequence[str]) -> int:
-    """``python -m eval compare DIR_A DIR_B``: the paired difference A - B of two runs."""
+    """``python -m eval compare DIR_A DIR_B [--pair DIR_A2 DIR_B2 ...]``: the paired difference
+    A - B of two runs, or pooled over several pairs of runs (e.g. one pair per run seed)."""
     parser = argparse.ArgumentParser(
         prog="python -m eval compare",
         description="Pair the episodes two python -m eval runs share (same suite, index, "
         "scenario and seed: run both with the same --suite/--scenario, --episodes and --seed) "
         "and print the success difference A - B with its paired 95% interval, per suite and "
-        "group, and the same for the episode metrics.",
+        "group, and the same for the episode metrics. --pair adds more pairs of runs (other "
+        "run seeds, say) of the same two policy assignments, pooled into one comparison.",
     )
     parser.add_argument("run_a", type=Path, metavar="DIR_A", help="run directory of policy A")
     parser.add_argument("run_b", type=Path, metavar="DIR_B", help="run directory of policy B")
+    parser.add_argument(
+        "--pair",
+        nargs=2,
+        type=Path,
+        action="append",
+        default=[],
+        metavar=("DIR_A", "DIR_B"),
+        help="another run of A and of B, pooled with the first pair (repeatable)",
+    )
     args = parser.parse_args(argv)
-    a, b = read_run(args.run_a, parser), read_run(args.run_b, parser)
+    pairs = [(args.run_a, args.run_b), *(tuple(pair) for pair in args.pair)]
+    a = pooled_runs([run for run, _ in pairs], parser)
+    b = pooled_runs([run for _, run in pairs], parser)
     rows = paired_rows(a, b)
     if not rows:
         parser.error(
             f"{args.run_a} and {args.run_b} share no episodes (same suite, index, scenario and "
             "seed); run both with the same --suite/--scenario, --episodes and --seed"
         )
-    label_a = f"{args.run_a} ({a[0]['policies']})"
-    label_b = f"{args.run_b} ({b[0]['policies']})"
+    label_a = f"{_run_names(pairs, 0)} ({a[0]['policies']})"
+    label_b = f"{_run_names(pairs, 1)} ({b[0]['policies']})"
     print(paired_markdown(rows, label_a, label_b))
-    mismatch = software_mismatch(read_software(args.run_a), read_software(args.run_b))
-    if mismatch:
-        print(
-            f"\nNote: the two runs were made on different software or machines ({mismatch}); "
-            "float-level differences alone can flip a learned policy's episodes."
-        )
+    for run_a, run_b in pairs:
+        mismatch = software_mismatch(read_software(run_a), read_software(run_b))
+        if mismatch:
+            print(
+                f"\nNote: {run_a} and {run_b} were made on different software or machines "
+                f"({mismatch}); float-level differences alone can flip a learned policy's "
+                "episodes."
+            )
     return 0
+
+
+def pooled_runs(runs: list[Path], parser: argparse.ArgumentParser) -> list[dict]:
+    """The records of one side's runs together; ``parser.error`` if they are of different
+    policy assignments or two of them hold the same episode."""
+    records: dict[str, dict] = {}
+    first_policies = None
+    for run in runs:
+        recs = read_run(run, parser)
+        policies = recs[0]["policies"]
+        if first_policies is None:
+            first_policies = policies
+        elif policies != first_policies:
+            parser.error(
+                f"{run}: policies {policies!r}, but {runs[0]} has {first_policies!r}; "
+                "each side of a pooled comparison is one policy assignment"
+            )
+        for rec in recs:
+            if rec["key"] in records:
+                parser.error(
+                    f"{run}: episode {rec['key'][:200]!r} is also in another run of this side; "
+                    "pool runs of different --seed values"
+                )
+            records[rec["key"]] = rec
+    return sort_records(list(records.values()))
+
+
+def _run_names(pairs: list[tuple[Path, Path]], side: int) -> str:
+    return " + ".join(str(pair[side]) for pair in pairs)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

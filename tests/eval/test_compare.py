@@ -114,3 +114,43 @@ def test_compare_notes_runs_made_on_other_software(tmp_path, capsys):
     assert main(["compare", str(a), str(b)]) == 0
     out = capsys.readouterr().out
     assert "different software or machines" in out and "torch 0.0-other" in out
+
+
+def _seeded(policies: str, wins, seed: int) -> list[dict]:
+    """``_records`` of another run seed: the same indices, other episode seeds and keys."""
+    out = []
+    for rec in _records(policies, wins):
+        s = seed * 1000 + rec["index"]
+        out.append(rec | {"seed": s, "key": f"failure|{rec['index']}|crossing|{s}|{policies}"})
+    return out
+
+
+def test_compare_pools_pairs_of_runs_over_seeds(tmp_path, capsys):
+    """Two run seeds: the first pair is A_WINS / B_WINS (differences 1, 1, 1, -1, six 0), the
+    second all-success for both (ten 0). Pooled: 20 pairs, mean 0.1, sd sqrt(3.8 / 19),
+    se 0.1; t(0.975, 19) = 2.093 -> [-0.109, +0.309], "+10.0 [-10.9, +30.9]"."""
+    a1 = _run(tmp_path, "a1", _seeded("drone_0=A", A_WINS, 1))
+    b1 = _run(tmp_path, "b1", _seeded("drone_0=B", B_WINS, 1))
+    a2 = _run(tmp_path, "a2", _seeded("drone_0=A", range(10), 2))
+    b2 = _run(tmp_path, "b2", _seeded("drone_0=B", range(10), 2))
+    assert main(["compare", str(a1), str(b1), "--pair", str(a2), str(b2)]) == 0
+    out = capsys.readouterr().out
+    assert "| failure | all | 20 | 18/20 | 16/20 | +10.0 [-10.9, +30.9] | 3 | 1 |" in out
+    assert f"{a1} + {a2}" in out and f"{b1} + {b2}" in out
+    # one pair alone is the unpooled comparison
+    assert main(["compare", str(a1), str(b1)]) == 0
+    assert "| failure | all | 10 | 8/10 | 6/10 | +20.0 [-25.2, +65.2] |" in capsys.readouterr().out
+
+
+def test_compare_refuses_pools_of_other_policies_or_repeated_episodes(tmp_path, capsys):
+    a1 = _run(tmp_path, "a1", _seeded("drone_0=A", A_WINS, 1))
+    b1 = _run(tmp_path, "b1", _seeded("drone_0=B", B_WINS, 1))
+    other = _run(tmp_path, "c2", _seeded("drone_0=C", A_WINS, 2))
+    b2 = _run(tmp_path, "b2", _seeded("drone_0=B", B_WINS, 2))
+    with pytest.raises(SystemExit):
+        main(["compare", str(a1), str(b1), "--pair", str(other), str(b2)])
+    err = capsys.readouterr().err
+    assert "c2: policies 'drone_0=C'" in err and "one policy assignment" in err
+    with pytest.raises(SystemExit):
+        main(["compare", str(a1), str(b1), "--pair", str(a1), str(b2)])
+    assert "also in another run of this side" in capsys.readouterr().err

@@ -2,10 +2,10 @@
 as SB3's own loader of the original files does, with the threat gate open and closed.
 
 The reference (``tests/data/shipped_models.npz``, written by ``python tools/convert_models.py
---reference tests/data/shipped_models.npz``) holds, per model, observations recorded along an
-expert-team failure episodes (four where no fast obstacle is within 4 m, the widest model gate,
-eight while one is within the default gate's 2 m), the expert's action at each, and what SB3's ``load`` + ``VecNormalize.load``
-of the original pickles make of them.
+--reference tests/data/shipped_models.npz``) holds, per model, observations recorded along
+expert-team failure episodes (four where no fast obstacle is within 4 m, the widest model
+gate, eight while one is within the default gate's 2 m), the expert's action at each, and what
+SB3's ``load`` + ``VecNormalize.load`` of the original pickles make of them.
 """
 
 from __future__ import annotations
