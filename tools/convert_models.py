@@ -51,10 +51,8 @@ log = logging.getLogger("convert_models")
 
 MODELS = ROOT / "models"
 CLOSED_STRIDE, CLOSED_SAMPLES = 10, 4
-"""Every ``CLOSED_STRIDE``-th step where no shipped model's gate is open (``CLOSED_GATE_M``)
-enters the reference, up to ``CLOSED_SAMPLES`` of them."""
-CLOSED_GATE_M = 4.0
-"""Reach (m) of the gate that must be closed at those steps: the widest of the models' gates."""
+"""Every ``CLOSED_STRIDE``-th step where no model's gate is open (the widest of their gates is
+closed) enters the reference, up to ``CLOSED_SAMPLES`` of them."""
 OPEN_SAMPLES = 8
 OPEN_STRIDE = 5
 """Every ``OPEN_STRIDE``-th gate-open step is kept, up to ``OPEN_SAMPLES`` of them."""
@@ -110,8 +108,9 @@ def sb3_reference_net(folder: Path, cfg: dict, env: Any, agent: str):
     return act
 
 
-def expert_samples(agent: str) -> dict[str, np.ndarray]:
-    """Raw observations, the expert's actions and gate flags along expert-team episodes."""
+def expert_samples(agent: str, closed_reach: float) -> dict[str, np.ndarray]:
+    """Raw observations, the expert's actions and gate flags along expert-team episodes; the
+    gate-closed samples have no fast obstacle within ``closed_reach`` (m)."""
     import hetswarm_marl
     from agents.expert import make_expert_team
     from agents.residual.gate import GateParams, ThreatGate
@@ -119,7 +118,7 @@ def expert_samples(agent: str) -> dict[str, np.ndarray]:
 
     env = hetswarm_marl.parallel_env(scenario="failure")
     gate = ThreatGate(env.obs_layout(agent))
-    wide = ThreatGate(env.obs_layout(agent), GateParams(max_distance=CLOSED_GATE_M))
+    wide = ThreatGate(env.obs_layout(agent), GateParams(max_distance=closed_reach))
     rows: list[tuple[np.ndarray, np.ndarray, bool]] = []
     n_open = n_closed = 0
     for i, spec in enumerate(get_suite("failure", MAX_EPISODES, seed=REFERENCE_SUITE_SEED)):
@@ -224,12 +223,20 @@ def model_folders() -> list[Path]:
 
 def reference(folders: list[Path]) -> dict[str, np.ndarray]:
     """Arrays ``<model>__<field>`` for every folder (see the module docstring)."""
+    from agents.residual.gate import GateParams
+
     out: dict[str, np.ndarray] = {}
     samples: dict[str, dict[str, np.ndarray]] = {}
-    for folder in folders:
-        agent = read_config(folder / CONFIG_NAME)["learner"]
+    configs = [read_config(folder / CONFIG_NAME) for folder in folders]
+    reach = max(
+        [float((c.get("residual") or {}).get("gate_max_distance", 0.0)) for c in configs],
+        default=0.0,
+    )
+    reach = max(reach, GateParams.max_distance)
+    for folder, cfg in zip(folders, configs, strict=True):
+        agent = cfg["learner"]
         if agent not in samples:
-            samples[agent] = expert_samples(agent)
+            samples[agent] = expert_samples(agent, reach)
         ref = model_reference(folder, samples[agent])
         out |= {f"{model_key(folder)}__{k}": v for k, v in ref.items()}
     return out
