@@ -33,7 +33,7 @@ from eval.policies import (
 from eval.provenance import read_software, software_mismatch
 from eval.runner import BackendError
 from eval.store import EPISODES, RunMismatch, check_out_dir, record_problem, sort_records
-from eval.summary import overview_table, paired_markdown, paired_rows
+from eval.summary import overview_table, pair_records, paired_markdown, paired_rows
 from eval.tasks import build_tasks
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.scenarios.suites import suite_names
@@ -313,14 +313,16 @@ def compare_command(argv: Sequence[str]) -> int:
     )
     args = parser.parse_args(argv)
     pairs = [(args.run_a, args.run_b), *(tuple(pair) for pair in args.pair)]
-    a = pooled_runs([run for run, _ in pairs], parser)
-    b = pooled_runs([run for _, run in pairs], parser)
+    read = {run: read_run(run, parser) for pair in pairs for run in pair}
+    for run_a, run_b in pairs:
+        if not pair_records(read[run_a], read[run_b]):
+            parser.error(
+                f"{run_a} and {run_b} share no episodes (same suite, index, scenario and "
+                "seed); run both with the same --suite/--scenario, --episodes and --seed"
+            )
+    a = pooled_runs([run for run, _ in pairs], read, parser)
+    b = pooled_runs([run for _, run in pairs], read, parser)
     rows = paired_rows(a, b)
-    if not rows:
-        parser.error(
-            f"{args.run_a} and {args.run_b} share no episodes (same suite, index, scenario and "
-            "seed); run both with the same --suite/--scenario, --episodes and --seed"
-        )
     label_a = f"{_run_names(pairs, 0)} ({a[0]['policies']})"
     label_b = f"{_run_names(pairs, 1)} ({b[0]['policies']})"
     print(paired_markdown(rows, label_a, label_b))
@@ -335,13 +337,15 @@ def compare_command(argv: Sequence[str]) -> int:
     return 0
 
 
-def pooled_runs(runs: list[Path], parser: argparse.ArgumentParser) -> list[dict]:
-    """The records of one side's runs together; ``parser.error`` if they are of different
-    policy assignments or two of them hold the same episode."""
+def pooled_runs(
+    runs: list[Path], read: dict[Path, list[dict]], parser: argparse.ArgumentParser
+) -> list[dict]:
+    """The records (``read[run]``) of one side's runs together; ``parser.error`` if they are of
+    different policy assignments or two of them hold the same episode."""
     records: dict[str, dict] = {}
     first_policies = None
     for run in runs:
-        recs = read_run(run, parser)
+        recs = read[run]
         policies = recs[0]["policies"]
         if first_policies is None:
             first_policies = policies

@@ -152,5 +152,9 @@ def test_compare_refuses_pools_of_other_policies_or_repeated_episodes(tmp_path, 
     err = capsys.readouterr().err
     assert "c2: policies 'drone_0=C'" in err and "one policy assignment" in err
     with pytest.raises(SystemExit):
-        main(["compare", str(a1), str(b1), "--pair", str(a1), str(b2)])
+        main(["compare", str(a1), str(b1), "--pair", str(a1), str(b1)])
     assert "also in another run of this side" in capsys.readouterr().err
+    # a pair that shares nothing would silently leave the pool as the first pair alone
+    with pytest.raises(SystemExit):
+        main(["compare", str(a1), str(b1), "--pair", str(a1), str(b2)])
+    assert f"{a1} and {b2} share no episodes" in capsys.readouterr().err
