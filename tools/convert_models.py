@@ -98,11 +98,9 @@ def sb3_reference_net(folder: Path, cfg: dict, env: Any, agent: str):
         )
         stats.obs_rms.mean, stats.obs_rms.var = saved.mean.copy(), saved.var.copy()
     stats.training = False
-    normalize = stats.normalize_obs if (cfg.get("normalize") or {}).get("obs", True) else None
 
     def act(obs: np.ndarray) -> np.ndarray:
-        seen = normalize(obs) if normalize is not None else obs
-        action, _ = model.predict(seen, deterministic=True)
+        action, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
         return np.clip(np.asarray(action, np.float32), -1.0, 1.0)
 
     return act
@@ -229,10 +227,11 @@ def reference(folders: list[Path]) -> dict[str, np.ndarray]:
     samples: dict[str, dict[str, np.ndarray]] = {}
     configs = [read_config(folder / CONFIG_NAME) for folder in folders]
     reach = max(
-        [float((c.get("residual") or {}).get("gate_max_distance", 0.0)) for c in configs],
-        default=0.0,
+        [
+            GateParams.max_distance,
+            *(float((c.get("residual") or {}).get("gate_max_distance", 0.0)) for c in configs),
+        ]
     )
-    reach = max(reach, GateParams.max_distance)
     for folder, cfg in zip(folders, configs, strict=True):
         agent = cfg["learner"]
         if agent not in samples:
