@@ -17,7 +17,10 @@ the median over rounds and only ratios of the same run are compared:
   call);
 - PPO training fps (SB3 timesteps per second, collection and updates) with 16 batched worlds
   against one env, on the same training config, and with the 16 worlds over 2 worker
-  processes (``--no-ppo`` skips it).
+  processes (``--no-ppo`` skips it). Each model's first ``learn`` call also builds and resets
+  its worlds (16 worlds: about half a second, a large share of a short run), so it is reported
+  apart; the steady state, what a long training run sees, is the median of ``--ppo-rounds``
+  further calls of ``--ppo-steps`` each, interleaved model by model.
 """
 
 from __future__ import annotations
@@ -260,9 +263,12 @@ def bench_experts(batch: int = 16, steps: int = 300) -> dict[str, tuple[float, f
     return out
 
 
-def bench_ppo(num_envs: int, timesteps: int, tmp: str, num_workers: int = 1) -> float:
-    """SB3 PPO fps (timesteps / wall s, collection and updates) on the training stack."""
-    import torch
+PPO_RUNS = (("one", 1, 1), ("many", 16, 1), ("workers", 16, 2))
+"""(name, worlds, worker processes) of the PPO comparison."""
+
+
+def _ppo_model(num_envs: int, tmp: str, num_workers: int) -> Any:
+    """An SB3 PPO on the training stack (replace rover_0, 1024 timesteps per rollout)."""
     from stable_baselines3.common.logger import configure
 
     from train.config import TrainConfig
@@ -270,7 +276,6 @@ def bench_ppo(num_envs: int, timesteps: int, tmp: str, num_workers: int = 1) -> 
     from train.rundir import RunPlan
     from train.runner import build_model
 
-    torch.set_num_threads(1)
     rollout = 1024
     cfg = TrainConfig.from_dict(
         {
@@ -282,14 +287,37 @@ def bench_ppo(num_envs: int, timesteps: int, tmp: str, num_workers: int = 1) -> 
             "hyper": {"n_steps": rollout // num_envs, "batch_size": 256, "n_epochs": 5},
         }
     )
-    venv = make_vec_env(cfg)
-    model = build_model(RunPlan(cfg.out, cfg, None), venv)
+    model = build_model(RunPlan(cfg.out, cfg, None), make_vec_env(cfg))
     model.set_logger(configure(os.path.join(tmp, "logs"), []))  # no SB3-* folders in /tmp
+    return model
+
+
+def _ppo_fps(model: Any, timesteps: int) -> float:
+    """Timesteps per wall second of one ``learn`` call (collection and updates; the first
+    call also builds and resets the worlds, later ones continue the same episodes)."""
+    before = model.num_timesteps
     t0 = time.perf_counter()
-    model.learn(timesteps)
-    fps = timesteps / (time.perf_counter() - t0)
-    venv.close()
-    return fps
+    model.learn(timesteps, reset_num_timesteps=before == 0)
+    return (model.num_timesteps - before) / (time.perf_counter() - t0)
+
+
+def bench_ppo(timesteps: int, rounds: int, tmp: str) -> dict[str, tuple[float, float]]:
+    """SB3 PPO fps of each ``PPO_RUNS`` entry: (the first ``learn`` call of ``timesteps``,
+    start-up included; the median of ``rounds`` more calls, interleaved round by round)."""
+    import torch
+
+    torch.set_num_threads(1)
+    models = {name: _ppo_model(n, os.path.join(tmp, name), k) for name, n, k in PPO_RUNS}
+    try:
+        first = {name: _ppo_fps(m, timesteps) for name, m in models.items()}
+        later: dict[str, list[float]] = {name: [] for name in models}
+        for _ in range(rounds):
+            for name, m in models.items():
+                later[name].append(_ppo_fps(m, timesteps))
+    finally:
+        for m in models.values():
+            m.get_env().close()
+    return {name: (first[name], statistics.median(later[name])) for name in models}
 
 
 def rows(steps, mem, experts, ppo) -> list[tuple[str, str, str]]:
@@ -345,12 +373,16 @@ def rows(steps, mem, experts, ppo) -> list[tuple[str, str, str]]:
             if batch == 16:
                 out.append((f"scalar expert {agent} (us per call)", f"{scalar:.1f}", ""))
     if ppo:
-        one, many, workers = ppo
-        goal = f">= {GOALS['ppo']}x"
-        out.append(("PPO fps, single env (num_envs 1)", f"{one:.0f}", ""))
-        out.append(("PPO fps, 16 batched worlds", f"{many:.0f} ({many / one:.2f}x)", goal))
-        name = "PPO fps, 16 batched worlds over 2 workers"
-        out.append((name, f"{workers:.0f} ({workers / one:.2f}x)", ""))
+        labels = ("first run, start-up included", "steady state: median of later runs")
+        for which in (1, 0):
+            one, many, workers = (ppo[name][which] for name, _, _ in PPO_RUNS)
+            goal = f">= {GOALS['ppo']}x" if which == 1 else ""
+            label = labels[which]
+            out.append((f"PPO fps, single env (num_envs 1), {label}", f"{one:.0f}", ""))
+            value = f"{many:.0f} ({many / one:.2f}x)"
+            out.append((f"PPO fps, 16 batched worlds, {label}", value, goal))
+            value = f"{workers:.0f} ({workers / one:.2f}x)"
+            out.append((f"PPO fps, 16 batched worlds over 2 workers, {label}", value, ""))
     return out
 
 
@@ -368,6 +400,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=0.25, help="seconds per block")
     parser.add_argument("--no-ppo", action="store_true", help="skip the PPO fps comparison")
     parser.add_argument("--ppo-steps", type=int, default=2048, help="PPO timesteps per run")
+    parser.add_argument("--ppo-rounds", type=int, default=3, help="PPO runs after the first")
     args = parser.parse_args()
     mem = bench_memory()  # first, in a fresh process
     steps = bench_steps(SIZES, args.rounds, args.seconds)
@@ -377,10 +410,7 @@ def main() -> None:
         import tempfile
 
         with tempfile.TemporaryDirectory(prefix="bench-vector-") as tmp:
-            one = bench_ppo(1, args.ppo_steps, os.path.join(tmp, "one"))
-            many = bench_ppo(16, args.ppo_steps, os.path.join(tmp, "many"))
-            workers = bench_ppo(16, args.ppo_steps, os.path.join(tmp, "workers"), num_workers=2)
-        ppo = (one, many, workers)
+            ppo = bench_ppo(args.ppo_steps, args.ppo_rounds, tmp)
     print(f"load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
     print("| measure | value | goal |\n|---|---|---|")
     for name, value, goal in rows(steps, mem, experts, ppo):
