@@ -23,6 +23,13 @@ import numpy as np
 
 from hetswarm_marl.scenarios.spec import Arena, ObstacleSpec, ScenarioSpec
 
+MIN_RESOLUTION_M = 0.02
+"""Finest cell edge accepted (m): the vehicles are 0.12-0.44 m across."""
+MIN_Z_STEP_M = 0.05
+"""Closest altitude levels accepted (m)."""
+MAX_GRID_CELLS = 1_000_000
+"""Most cells of one layer (the air layer: all its levels): finer grids of a large arena are
+refused before they are allocated (the planner searches them in Python)."""
 ROVER_RADIUS_M = 0.222
 """Default rover body radius (m): half the diagonal of the 0.36 m x 0.26 m chassis."""
 DRONE_RADIUS_M = 0.06
@@ -57,14 +64,19 @@ class GridParams:
     """Also block cells closer than the inflation distance to the arena's edges."""
 
     def __post_init__(self) -> None:
-        if not self.resolution > 0:
-            raise ValueError(f"GridParams.resolution must be positive, got {self.resolution}")
+        if not self.resolution >= MIN_RESOLUTION_M or not math.isfinite(self.resolution):
+            raise ValueError(
+                f"GridParams.resolution must be a finite cell size >= {MIN_RESOLUTION_M} m, "
+                f"got {self.resolution}"
+            )
         for name in ("margin", "air_margin", "boundary_margin", "rover_radius", "drone_radius"):
             value = getattr(self, name)
             if value is not None and not value >= 0:
                 raise ValueError(f"GridParams.{name} must be >= 0, got {value}")
-        if not self.z_step > 0:
-            raise ValueError(f"GridParams.z_step must be positive, got {self.z_step}")
+        if not self.z_step >= MIN_Z_STEP_M or not math.isfinite(self.z_step):
+            raise ValueError(
+                f"GridParams.z_step must be a finite spacing >= {MIN_Z_STEP_M} m, got {self.z_step}"
+            )
 
     def inflation(self, layer: str) -> float:
         """Distance obstacles are grown by on ``layer`` ("ground" or "air"): radius + margin (m)."""
@@ -163,7 +175,7 @@ def air_grid(spec: ScenarioSpec, params: GridParams | None = None, t: float = 0.
     params = params or GridParams()
     inflation = params.inflation("air")
     levels = altitude_levels(spec, params)
-    xs, ys = _centres(spec.arena, params.resolution)
+    xs, ys = _centres(spec.arena, params.resolution, len(levels))
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     plane = _edges(spec.arena, gx, gy, params, "air")
     occ = np.repeat(plane[:, :, None], len(levels), axis=2)
@@ -189,9 +201,16 @@ def altitude_levels(spec: ScenarioSpec, params: GridParams) -> list[float]:
     return [h + k * params.z_step for k in range(-max(below, 0), max(above, 0) + 1)]
 
 
-def _centres(arena: Arena, res: float) -> tuple[np.ndarray, np.ndarray]:
+def _centres(arena: Arena, res: float, levels: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Cell centres along x and y; ``ValueError`` if the layer (``levels`` planes) would
+    exceed ``MAX_GRID_CELLS``."""
     nx = max(1, math.ceil((arena.x_max - arena.x_min) / res - 1e-9))
     ny = max(1, math.ceil((arena.y_max - arena.y_min) / res - 1e-9))
+    if nx * ny * levels > MAX_GRID_CELLS:
+        raise ValueError(
+            f"GridParams.resolution {res} m gives {nx} x {ny} x {levels} cells over this "
+            f"arena, more than {MAX_GRID_CELLS:,}; use a coarser resolution"
+        )
     xs = arena.x_min + (np.arange(nx) + 0.5) * res
     ys = arena.y_min + (np.arange(ny) + 0.5) * res
     return xs, ys

@@ -114,3 +114,23 @@ def test_air_and_boundary_margins_are_set_apart_from_the_obstacle_margin():
     assert _occupied_at(g, (p.rover_radius - 0.04, 1.0))
     with pytest.raises(ValueError, match="air_margin"):
         GridParams(air_margin=-0.1)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("resolution", 1e-6), ("resolution", 0.0), ("resolution", math.inf), ("z_step", 1e-9)],
+)
+def test_a_grid_finer_than_the_vehicles_need_is_refused_by_name(field, value):
+    with pytest.raises(ValueError, match=f"GridParams.{field} must be a finite"):
+        GridParams(**{field: value})
+
+
+def test_a_grid_too_large_to_search_is_refused_before_it_is_allocated():
+    wide = Arena(0.0, 400.0, -200.0, 200.0, 3.0)
+    ag = AgentSpec(start=(0.5, -1.5), goal=(3.5, 1.5))
+    spec = ScenarioSpec("wide", (ag,), (ag,), (), wide, flight_height_m=1.0)
+    with pytest.raises(ValueError, match="GridParams.resolution 0.1 m gives 4000 x 4000"):
+        ground_grid(spec, GridParams(resolution=0.1))
+    with pytest.raises(ValueError, match="more than 1,000,000"):
+        air_grid(spec, GridParams(resolution=0.5))  # 800 x 800 per level, several levels
+    assert ground_grid(spec, GridParams(resolution=0.5)).occupied.shape == (800, 800)

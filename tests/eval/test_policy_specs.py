@@ -83,7 +83,7 @@ def test_assignments_are_canonical():
         ("expert,impedance.stiff=1", ["unknown expert parameter", "impedance.stiffness"]),
         ("cbs,grid.resolution=fine", ["grid.resolution", "a number", "'fine'"]),
         ("cbs,cbs.max_nodes=1.5", ["cbs.max_nodes", "integer"]),
-        ("cbs,grid.resolution=-1", ["GridParams.resolution must be positive"]),
+        ("cbs,grid.resolution=-1", ["GridParams.resolution must be a finite cell size >= 0.02 m"]),
         ("cbs,grid.margin", ["NAME=VALUE", "'grid.margin'"]),
         ("cbs,grid.margin=0.1,grid.margin=0.2", ["'grid.margin' given twice"]),
         ("cbs:", ["empty profile"]),
