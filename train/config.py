@@ -17,6 +17,7 @@ from agents.ensemble import is_ensemble
 from agents.residual.gate import GateParams
 from agents.sb3 import ALGOS, MODES, ON_POLICY
 from hetswarm_marl.config import RewardConfig, read_data_file
+from hetswarm_marl.envs.vector.env import MAX_NUM_ENVS
 from train.hyper import check_hyper
 
 LEARNERS = ("drone_0", "rover_0")
@@ -275,6 +276,11 @@ class TrainConfig:
         for name in ("steps", "checkpoint_every", "torch_threads", "num_envs", "num_workers"):
             _positive_int(getattr(self, name), name)
         self._check_critic_warmup()
+        if self.num_envs > MAX_NUM_ENVS:
+            raise ValueError(
+                f"num_envs must be <= {MAX_NUM_ENVS} (about 35 MB of memory per world), got "
+                f"{_short(self.num_envs)}"
+            )
         if self.num_workers > self.num_envs:
             raise ValueError(
                 f"num_workers must be <= num_envs ({self.num_envs}): each worker process steps "

@@ -126,6 +126,7 @@ def test_resume_of_a_missing_run_is_refused(make, tmp_path, no_training, capsys)
         ("normalize: {clip_obs: -1}\n", "normalize.clip_obs"),
         ("eval: {episodes: 0}\n", "eval.episodes"),
         ("algo: {a: 1}\n", "unknown algorithm"),
+        ("num_envs: 100000\n", "num_envs must be <= 1024"),
     ],
 )
 def test_a_bad_config_is_refused_before_anything_is_created(

@@ -149,3 +149,11 @@ def test_reset_some_worlds(vec):
     with pytest.raises(ValueError, match="mask"):
         vec.reset_worlds(np.ones(2, bool))
     single.close()
+
+
+@pytest.mark.parametrize("n", [1025, 10**5, 10**12])
+def test_num_envs_beyond_memory_is_refused_before_any_world_is_built(n):
+    with pytest.raises(ValueError, match=r"num_envs must be an integer in \[1, 1024\]"):
+        hetswarm_marl.vector_env(num_envs=n)
+    with pytest.raises(ValueError, match=r"num_envs must be an integer in \[1, 1024\]"):
+        hetswarm_marl.subproc_vector_env(n, 2)

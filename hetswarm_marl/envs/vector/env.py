@@ -255,12 +255,18 @@ class HetSwarmVectorEnv:
             self.close()
 
 
+MAX_NUM_ENVS = 1024
+"""Most worlds of one vector env: each world costs about 35 MB once reset, so 1024 already
+take some 36 GB; a larger count is refused before any world is built."""
+
+
 def checked_num_envs(num_envs: Any) -> int:
-    """``num_envs`` as an int, refused unless an integer >= 1."""
+    """``num_envs`` as an int, refused unless an integer in [1, ``MAX_NUM_ENVS``]."""
+    wanted = f"an integer in [1, {MAX_NUM_ENVS}] (about 35 MB of memory per world)"
     if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
-        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-    if num_envs < 1:
-        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs}")
+        raise ValueError(f"num_envs must be {wanted}, got {num_envs!r}")
+    if not 1 <= num_envs <= MAX_NUM_ENVS:
+        raise ValueError(f"num_envs must be {wanted}, got {num_envs}")
     return int(num_envs)
 
 
