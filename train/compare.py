@@ -10,7 +10,9 @@ other agents run the expert. The table gives each policy's success with its Wils
 and per speed ratio; below it, each policy's paired difference against the expert on the same
 episodes with its 95% t interval (``eval.summary.paired_rows``, as ``python -m eval compare``).
 Writes ``episodes.jsonl`` (eval's records, each with its policy's name) and ``summary.md`` to
-``--out`` and prints the table.
+``--out`` and prints the table. ``--out`` is checked before any episode runs: a file, an
+unwritable place, or a directory already holding results (these files, or an eval run's
+``run.json``) is refused, so nothing written before is replaced.
 
     python -m train.compare --episodes 100 --seed 0 --policy residual=models/residual-drone
 """
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 import torch
@@ -29,11 +32,12 @@ from eval.config import RunConfig
 from eval.policies import PolicyError, parse_assignments, preflight
 from eval.runner import execute
 from eval.stats import wilson
-from eval.store import sort_records
+from eval.store import EPISODES, MANIFEST, check_out_dir, sort_records
 from eval.summary import paired_rows
 from eval.tasks import build_tasks
 from train.config import LEARNERS, SUITES
 
+SUMMARY = "summary.md"
 BASELINE = "expert"
 """The name of the all-expert team, the baseline of the paired differences."""
 
@@ -42,7 +46,10 @@ def learner_of(path: str) -> str:
     if is_ensemble(path):
         return read_ensemble(path).learner
     _, cfg_file = resolve(path)
-    return str(read_config(cfg_file)["learner"])
+    learner = read_config(cfg_file).get("learner")
+    if not isinstance(learner, str):
+        raise ValueError(f"{cfg_file}: 'learner' must be an agent name, got {learner!r}")
+    return learner
 
 
 def assignment_of(path: str | None) -> dict[str, str]:
@@ -124,7 +131,10 @@ def parse_policies(p: argparse.ArgumentParser, items: list[str]) -> dict[str, di
                 f"--policy expects NAME=PATH (or NAME=PATH+PATH, one trained policy per agent) "
                 f"of run or model directories, got {item!r}"
             )
-        learners = [learner_of(x) for x in parts]
+        try:
+            learners = [learner_of(x) for x in parts]
+        except (ValueError, OSError) as exc:
+            p.error(f"--policy {item!r}: {exc}")
         if len(set(learners)) != len(learners):
             p.error(f"--policy {item!r}: two policies for the same agent ({learners})")
         if name in out or name == BASELINE:
@@ -134,6 +144,29 @@ def parse_policies(p: argparse.ArgumentParser, items: list[str]) -> dict[str, di
         except PolicyError as exc:
             p.error(f"--policy {item!r}: {exc}")
     return out
+
+
+def check_out(out: Path) -> None:
+    """``ValueError`` unless ``out`` can take this comparison's files without replacing any
+    results (an earlier comparison's, or an eval run's); checked before any episode runs."""
+    check_out_dir(out)
+    if out.is_dir():
+        held = [name for name in (EPISODES, SUMMARY, MANIFEST) if (out / name).exists()]
+        if held:
+            raise ValueError(
+                f"{out} already holds results ({', '.join(held)}); use another --out "
+                "directory or move them away"
+            )
+
+
+def write_results(out: Path, text: str, named: dict[str, list[dict]]) -> None:
+    """``summary.md`` and ``episodes.jsonl`` into ``out``, each written whole or not at all."""
+    out.mkdir(parents=True, exist_ok=True)
+    lines = [json.dumps({"policy": name, **r}) + "\n" for name, res in named.items() for r in res]
+    for name, body in ((EPISODES, "".join(lines)), (SUMMARY, text)):
+        tmp = out / f".{name}.tmp"
+        tmp.write_text(body)
+        os.replace(tmp, out / name)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -152,6 +185,11 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.episodes < 1 or args.seed < 0 or args.workers < 1:
         p.error("--episodes and --workers must be >= 1, --seed >= 0")
+    if args.out:
+        try:
+            check_out(Path(args.out))
+        except ValueError as exc:
+            p.error(f"--out: {exc}")
     teams = {} if args.no_expert else {BASELINE: assignment_of(None)}
     teams |= parse_policies(p, args.policy)
     sources = {BASELINE: "agents.expert"} | dict(x.partition("=")[::2] for x in args.policy)
@@ -176,13 +214,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(text)
     if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.md").write_text(text)
-        with (out / "episodes.jsonl").open("w") as f:
-            for name, res in named.items():
-                for r in res:
-                    f.write(json.dumps({"policy": name, **r}) + "\n")
+        write_results(Path(args.out), text, named)
     return 0
 
 
