@@ -15,6 +15,7 @@ import argparse
 import importlib.util
 import json
 import logging
+import math
 import re
 import sys
 from collections.abc import Sequence
@@ -33,7 +34,13 @@ from eval.policies import (
 from eval.provenance import read_software, software_mismatch
 from eval.runner import BackendError
 from eval.store import EPISODES, RunMismatch, check_out_dir, record_problem, sort_records
-from eval.summary import overview_table, pair_records, paired_markdown, paired_rows
+from eval.summary import (
+    EPISODE_METRICS,
+    overview_table,
+    pair_records,
+    paired_markdown,
+    paired_rows,
+)
 from eval.tasks import build_tasks
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.scenarios.suites import suite_names
@@ -257,6 +264,22 @@ def run_command(argv: Sequence[str]) -> int:
     return 0
 
 
+def _metric_problem(rec: dict) -> str | None:
+    """What is wrong with a record's compared numbers (its speed ratio and episode metrics:
+    each a finite number or null), or None."""
+    for name in ("speed_ratio", *EPISODE_METRICS):
+        value = rec.get(name)
+        if value is None:
+            continue
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
+            return f"a record whose {name!r} is not a finite number ({str(value)[:40]!r})"
+    return None
+
+
 def read_run(run: Path, parser: argparse.ArgumentParser) -> list[dict]:
     """The finished records of one run directory, read only (an unfinished last line, as in a
     run still writing, is left out, never repaired); ``parser.error`` naming the directory if
@@ -272,9 +295,9 @@ def read_run(run: Path, parser: argparse.ArgumentParser) -> list[dict]:
     for n, line in enumerate(lines, start=1):
         try:
             rec = json.loads(line)
-        except json.JSONDecodeError:
+        except (json.JSONDecodeError, RecursionError):
             rec = None
-        problem = "not JSON" if rec is None else record_problem(rec)
+        problem = "not JSON" if rec is None else record_problem(rec) or _metric_problem(rec)
         if problem:
             if n == len(lines):
                 continue  # an episode still being written

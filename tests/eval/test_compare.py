@@ -158,3 +158,36 @@ def test_compare_refuses_pools_of_other_policies_or_repeated_episodes(tmp_path, 
     with pytest.raises(SystemExit):
         main(["compare", str(a1), str(b1), "--pair", str(a1), str(b2)])
     assert f"{a1} and {b2} share no episodes" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "named"),
+    [
+        ("completion_time_s", "fast", "'completion_time_s' is not a finite number"),
+        ("completion_time_s", [1.0], "'completion_time_s' is not a finite number"),
+        ("completion_time_s", True, "'completion_time_s' is not a finite number"),
+        ("speed_ratio", "2", "'speed_ratio' is not a finite number"),
+    ],
+)
+def test_compare_refuses_a_record_whose_numbers_are_not_numbers(
+    tmp_path, capsys, field, value, named
+):
+    a = _run(tmp_path, "a", _records("drone_0=A", A_WINS))
+    bad = _records("drone_0=B", B_WINS)
+    bad[3][field] = value
+    b = _run(tmp_path, "b", bad)
+    with pytest.raises(SystemExit):
+        main(["compare", str(a), str(b)])
+    err = capsys.readouterr().err
+    assert "line 4" in err and named in err and "Traceback" not in err
+
+
+def test_compare_refuses_a_deeply_nested_line_as_damage(tmp_path, capsys):
+    a = _run(tmp_path, "a", _records("drone_0=A", A_WINS))
+    b = _run(tmp_path, "b", _records("drone_0=B", B_WINS))
+    b.joinpath("episodes.jsonl").write_text(
+        "[" * 100_000 + "\n" + b.joinpath("episodes.jsonl").read_text()
+    )
+    with pytest.raises(SystemExit):
+        main(["compare", str(a), str(b)])
+    assert "line 1 is not JSON; the file is damaged" in capsys.readouterr().err
