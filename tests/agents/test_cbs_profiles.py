@@ -84,7 +84,9 @@ def test_resolve_profile_applies_overrides_and_checks_values():
     assert resolve_profile() == resolve_profile("default") == TeamParams()
     with pytest.raises(ValueError, match="unknown CBS profile 'fast'; valid: default, paper"):
         resolve_profile("fast")
-    with pytest.raises(ValueError, match="GridParams.resolution must be positive"):
+    with pytest.raises(
+        ValueError, match="GridParams.resolution must be a finite cell size >= 0.02 m"
+    ):
         resolve_profile("default", {"grid.resolution": -0.1})
     with pytest.raises(ValueError, match="connectivity_2d must be one of"):
         resolve_profile("default", {"cbs.connectivity_2d": 6})
