@@ -134,8 +134,9 @@ def generate_scenario(
     drone = AgentSpec(start=(a.x_min + 0.7, y0), goal=(a.x_max - 0.7, y1))
     off = cfg.rover_offset_m
     rover = AgentSpec(start=(drone.start[0], y0 - off), goal=(drone.goal[0], y1 - off))
+    label = name or f"{cfg.family}-r{cfg.speed_ratio:g}"
     team = expand_team(
-        ScenarioSpec(name="", drones=(drone,), rovers=(rover,), arena=a), n_drones, n_rovers
+        ScenarioSpec(name=label, drones=(drone,), rovers=(rover,), arena=a), n_drones, n_rovers
     )
     keep_clear = [pt for ag in team.drones + team.rovers for pt in (ag.start, ag.goal)]
     obstacles: list[ObstacleSpec] = []
@@ -150,7 +151,6 @@ def generate_scenario(
                 obstacles.append(ob)
                 if ob.moving:
                     movers[kind] -= 1
-    label = name or f"{cfg.family}-r{cfg.speed_ratio:g}"
     ratio = None if cfg.family == "static" else cfg.speed_ratio
     return ScenarioSpec(
         name=label,

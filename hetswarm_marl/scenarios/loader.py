@@ -32,7 +32,7 @@ from typing import Any
 
 import yaml
 from yaml.composer import Composer
-from yaml.constructor import ConstructorError, SafeConstructor
+from yaml.constructor import SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from yaml.resolver import Resolver
 
@@ -59,6 +59,8 @@ MAX_INT_DIGITS = 100
 """Longest integer literal taken as a number."""
 MAX_ERROR_CHARS = 300
 """Longest parser message quoted in an error."""
+MERGE_TAG = "tag:yaml.org,2002:merge"
+"""Tag of the YAML ``<<`` merge key."""
 
 
 def load_scenario(path: str | Path) -> ScenarioSpec:
@@ -100,9 +102,24 @@ def read_data_file(path: str | Path, what: str = "data") -> Any:
     return _parse_yaml(text, source, path.suffix.lstrip(".").upper() or "YAML")
 
 
+class _DuplicateJsonKey(Exception):
+    """A JSON object with a key written twice (``json`` keeps the last silently)."""
+
+
+def _json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateJsonKey(key)
+        out[key] = value
+    return out
+
+
 def _parse_json(text: str, source: str) -> Any:
     try:
-        raw = json.loads(text, parse_int=_bounded_int)
+        raw = json.loads(text, parse_int=_bounded_int, object_pairs_hook=_json_object)
+    except _DuplicateJsonKey as exc:
+        raise ValueError(f"{source}: duplicate key {short_repr(exc.args[0], 40)}") from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"{source}: not valid JSON: {_clip(str(exc))}") from exc
     except RecursionError as exc:
@@ -169,21 +186,29 @@ class _Limits:
             return OversizedInteger(digits)
         return super().construct_yaml_int(node)
 
-    def construct_mapping(self, node: MappingNode, deep: bool = False) -> dict:
-        keys = [(k.tag, k.value) for k, _ in node.value if isinstance(k, ScalarNode)]
-        if len(set(keys)) < len(keys) and ("tag:yaml.org,2002:merge", "<<") not in keys:
-            seen: set = set()
-            for key_node, _ in node.value:
-                key = (key_node.tag, key_node.value)
-                if isinstance(key_node, ScalarNode) and key in seen:
-                    raise ConstructorError(
-                        None,
-                        None,
-                        f"duplicate key {short_repr(key_node.value, 40)}",
-                        key_node.start_mark,
-                    )
-                seen.add(key)
-        return super().construct_mapping(node, deep=deep)
+    def compose_mapping_node(self, anchor: str | None) -> MappingNode:
+        node = super().compose_mapping_node(anchor)
+        self._check_duplicate_keys(node)
+        return node
+
+    def _check_duplicate_keys(self, node: MappingNode) -> None:
+        """Refuse a key written twice in one mapping. Checked on the composed node, before any
+        ``<<`` merge key is expanded: a merged key may be overridden by an explicit one, but
+        no key (``<<`` included: PyYAML would drop values) is written twice."""
+        seen: set[tuple[str, str]] = set()
+        for key_node, _ in node.value:
+            if not isinstance(key_node, ScalarNode):
+                continue
+            key = (key_node.tag, key_node.value)
+            if key in seen:
+                where = _format_path([*self._path[1:], key_node.value])
+                mark = key_node.start_mark
+                at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+                hint = "; merge several mappings with '<<: [*a, *b]'" if key[0] == MERGE_TAG else ""
+                raise _LimitError(
+                    f"field '{where}': duplicate key {short_repr(key_node.value, 40)}{at}{hint}"
+                )
+            seen.add(key)
 
 
 class _PurePythonLoader(_Limits, yaml.SafeLoader):

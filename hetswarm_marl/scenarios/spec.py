@@ -51,6 +51,15 @@ MAX_NAME_CHARS = 200
 MAX_AGENTS = 64
 MAX_OBSTACLES = 1000
 MAX_MOTION_POINTS = 256
+MIN_MOTION_LENGTH_M = 1e-3
+"""Smallest circular-motion radius, and smallest non-zero linear or waypoint segment (m): the
+motion divides by it, and a sub-millimetre one is a typo (a subnormal one overflows to inf)."""
+
+DRONE_RADIUS_M = 0.06
+"""Footprint radius of the default drone (``QuadrotorParams.collision_radius``, m)."""
+ROVER_RADIUS_M = 0.5 * math.hypot(0.36, 0.26)
+"""Footprint radius of the default rover (``RoverParams.body_radius``: its chassis corners, m).
+Two agents of one kind whose starts (or goals) are no more than twice this apart overlap."""
 
 
 @dataclass(frozen=True)
@@ -201,10 +210,19 @@ def _segment_distance(p, a, b) -> float:
 
 
 def validate_scenario(
-    spec: ScenarioSpec, source: str = "<scenario>", body_radius: float = 0.3
+    spec: ScenarioSpec,
+    source: str = "<scenario>",
+    body_radius: float = 0.3,
+    *,
+    drone_radius: float = DRONE_RADIUS_M,
+    rover_radius: float = ROVER_RADIUS_M,
 ) -> None:
     """Raise ``ValueError`` naming ``source`` and the field if the scenario is inconsistent:
-    a value of the wrong type, NaN or inf, out of its range, or a geometry that cannot work."""
+    a value of the wrong type, NaN or inf, out of its range, or a geometry that cannot work.
+
+    ``body_radius``: clearance every start and goal needs from obstacles (m).
+    ``drone_radius``/``rover_radius``: the vehicles' footprint radii (m); two drones (or two
+    rovers) must start, and have goals, more than twice that apart."""
     owner = f"{source}: "
     if not isinstance(spec, ScenarioSpec):
         raise ValueError(f"{owner}expected a ScenarioSpec, got {short_repr(spec)}")
@@ -231,6 +249,12 @@ def validate_scenario(
                     f"{(x, y)} is outside the arena",
                 )
     _check_goal_tolerance(spec, source)
+    for group, agents, radius in (
+        ("drones", spec.drones, drone_radius),
+        ("rovers", spec.rovers, rover_radius),
+    ):
+        _check_routes(agents, group, spec.goal_tolerance_m, source)
+        _check_spacing(agents, group, radius, source)
     for j, ob in enumerate(spec.obstacles):
         _validate_obstacle(spec, ob, source, f"obstacles[{j}]", body_radius)
 
@@ -311,6 +335,47 @@ def _check_goal_tolerance(spec: ScenarioSpec, source: str) -> None:
     )
 
 
+def _agent_name(group: str, i: int) -> str:
+    """``("rovers", 3)`` -> ``rover_3`` (the env's agent id)."""
+    return f"{group[:-1]}_{i}"
+
+
+def _fmt_xy(xy: tuple[float, float]) -> str:
+    return f"({xy[0]:.4g}, {xy[1]:.4g})"
+
+
+def _check_routes(agents: tuple[AgentSpec, ...], group: str, tolerance: float, source: str) -> None:
+    """A goal within the goal tolerance of the start counts as reached before any step."""
+    for i, ag in enumerate(agents):
+        route = math.dist(ag.start, ag.goal)
+        _check(
+            route > tolerance,
+            source,
+            f"{group}[{i}].goal",
+            f"{_fmt_xy(ag.goal)} is {route:.3g} m from the start; it must be more than "
+            f"goal_tolerance_m ({tolerance:g} m) away, or {_agent_name(group, i)} starts at "
+            "its goal",
+        )
+
+
+def _check_spacing(agents: tuple[AgentSpec, ...], group: str, radius: float, source: str) -> None:
+    """No two agents of one kind start (or have goals) with overlapping footprints."""
+    need = 2.0 * radius
+    for key in ("start", "goal"):
+        for i, ag in enumerate(agents):
+            xy = getattr(ag, key)
+            for j in range(i):
+                d = math.dist(xy, getattr(agents[j], key))
+                _check(
+                    d > need,
+                    source,
+                    f"{group}[{i}].{key}",
+                    f"{_fmt_xy(xy)} is {d:.3g} m from {group}[{j}].{key}: "
+                    f"{_agent_name(group, j)} and {_agent_name(group, i)} would overlap "
+                    f"(footprints of radius {radius:.3g} m need more than {need:.3g} m)",
+                )
+
+
 def _validate_obstacle(
     spec: ScenarioSpec, ob: ObstacleSpec, source: str, where: str, body_radius: float
 ) -> None:
@@ -364,7 +429,32 @@ def _validate_motion(m: Motion, source: str, where: str) -> None:
     need = {"static": 0, "linear": 2, "circular": 1, "waypoints": 2}[m.kind]
     _check(len(m.points) >= need, source, f"{where}.points", f"{m.kind} motion needs {need} points")
     if m.kind == "circular":
-        _check(m.radius > 0, source, f"{where}.radius", "circular motion needs radius > 0")
+        _check(
+            m.radius >= MIN_MOTION_LENGTH_M,
+            source,
+            f"{where}.radius",
+            f"{short_repr(m.radius)} m; circular motion needs a radius of at least "
+            f"{MIN_MOTION_LENGTH_M:g} m",
+        )
+    elif m.kind in ("linear", "waypoints"):
+        _check_segments(m, source, where)
+
+
+def _check_segments(m: Motion, source: str, where: str) -> None:
+    """Every segment of a linear or waypoint motion is zero (a rest) or at least
+    ``MIN_MOTION_LENGTH_M`` long."""
+    pts = m.points[:2] if m.kind == "linear" else m.points
+    n = len(pts) - 1 if m.kind == "linear" else len(pts)
+    for k in range(n):
+        a, b = pts[k], pts[(k + 1) % len(pts)]
+        length = math.hypot(b[0] - a[0], b[1] - a[1])
+        _check(
+            length == 0.0 or length >= MIN_MOTION_LENGTH_M,
+            source,
+            f"{where}.points[{(k + 1) % len(pts)}]",
+            f"{length:.3g} m from points[{k}]; a segment is 0 (no motion) or at least "
+            f"{MIN_MOTION_LENGTH_M:g} m long",
+        )
 
 
 def _check(ok: bool, source: str, field_name: str, message: str) -> None:

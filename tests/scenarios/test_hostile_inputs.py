@@ -378,6 +378,39 @@ def test_merge_keys_still_work_and_duplicate_keys_are_refused(tmp_path):
     assert "duplicate key 'time_limit_s'" in _expect_error(path, None)
 
 
+DUPLICATES_BESIDE_MERGES = {
+    # text appended to FULL without its arena: (field named, duplicated key)
+    "inline-merge": ("arena: {<<: {x_min: 0}, x_max: 10, x_max: 4}\n", "arena.x_max"),
+    "alias-merge": ("a: &a {x_min: 0}\narena: {<<: *a, x_max: 10, x_max: 4}\n", "arena.x_max"),
+    "in-a-merged-mapping": ("arena: {<<: {x_max: 10, x_max: 4}}\n", "arena.<<.x_max"),
+    "two-merge-keys": ("arena: {<<: {x_min: 0}, <<: {x_max: 4}}\n", "arena.<<"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(DUPLICATES_BESIDE_MERGES))
+@pytest.mark.parametrize("loader_class", loader.LOADERS, ids=lambda c: c.__name__)
+def test_duplicate_keys_beside_a_merge_key_are_refused(tmp_path, monkeypatch, loader_class, case):
+    """A ``<<`` key once switched the duplicate check off: x_max silently became 4."""
+    monkeypatch.setattr(loader, "LOADERS", (loader_class,))
+    text, field = DUPLICATES_BESIDE_MERGES[case]
+    path = tmp_path / "dup.yaml"
+    path.write_text(_body_without("arena") + text)
+    assert "duplicate key" in _expect_error(path, field)
+
+
+def test_an_explicit_key_still_overrides_a_merged_one(tmp_path):
+    path = tmp_path / "override.yaml"
+    path.write_text(_body_without("arena") + "arena: {<<: {x_min: 0, x_max: 12}, x_max: 10}\n")
+    assert load_scenario(path).arena.x_max == 10.0
+
+
+def test_duplicate_json_keys_are_refused(tmp_path):
+    path = tmp_path / "dup.json"
+    body = json.dumps(FULL)
+    path.write_text(body[:-1] + ', "time_limit_s": 5}')
+    assert "duplicate key 'time_limit_s'" in _expect_error(path, None)
+
+
 HOSTILE_YAML = {
     "bomb": "name: " + _alias_bomb() + "\n",
     "deep-block": "name:\n" + "".join(" " * (k + 1) + f"k{k}:\n" for k in range(100)),

@@ -4,11 +4,20 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 import yaml
 
 import hetswarm_marl
-from hetswarm_marl.scenarios import builtin_names, load_builtin, load_scenario, save_scenario
+from hetswarm_marl.config import QuadrotorParams, RoverParams
+from hetswarm_marl.scenarios import (
+    builtin_names,
+    load_builtin,
+    load_scenario,
+    save_scenario,
+    scenario_from_dict,
+)
+from hetswarm_marl.scenarios.spec import DRONE_RADIUS_M, ROVER_RADIUS_M
 
 GOOD = {
     "name": "mine",
@@ -25,6 +34,17 @@ GOOD = {
         },
     ],
 }
+
+
+DRONE, ROVER = GOOD["drones"][0], GOOD["rovers"][0]
+
+
+def _circle(radius: float) -> dict:
+    return {"kind": "circular", "speed": 1.0, "radius": radius, "points": [[6.0, 0.0]]}
+
+
+def _loop(*points: list[float]) -> dict:
+    return {"kind": "waypoints", "speed": 0.5, "points": [[6.0, -2.0], *points]}
 
 
 def _write(tmp_path, data, suffix=".yaml"):
@@ -76,6 +96,15 @@ def _broken(**changes):
         ({"rovers__0__start": KeyError}, "rovers[0].start"),
         ({"obstacles__0__radius": "big"}, "obstacles[0].radius"),
         ({"time_limit_s": -1}, "time_limit_s"),
+        ({"drones__0__goal": [0.5, 0.0]}, "drones[0].goal"),  # the goal is the start
+        ({"rovers__0__goal": [0.7, -0.6]}, "rovers[0].goal"),  # within goal_tolerance_m of it
+        ({"rovers": [ROVER, {"start": [0.5, -0.6], "goal": [9.5, 0.6]}]}, "rovers[1].start"),
+        ({"rovers": [ROVER, {"start": [0.5, 0.6], "goal": [9.5, -0.4]}]}, "rovers[1].goal"),
+        ({"drones": [DRONE, {"start": [0.5, 0.1], "goal": [9.5, 1.0]}]}, "drones[1].start"),
+        ({"obstacles__2__motion": _circle(1e-310)}, "obstacles[2].motion.radius"),
+        ({"obstacles__2__motion": _circle(1e-4)}, "obstacles[2].motion.radius"),
+        ({"obstacles__2__motion__points": [[6.0, 0.0], [6.0, 1e-310]]}, "motion.points[1]"),
+        ({"obstacles__2__motion": _loop([6.0, 2.0], [6.0, 2.0000001])}, "motion.points[2]"),
     ],
 )
 def test_bad_files_name_file_and_field(tmp_path, changes, field):
@@ -84,6 +113,56 @@ def test_bad_files_name_file_and_field(tmp_path, changes, field):
         load_scenario(path)
     assert str(path) in str(err.value)
     assert field in str(err.value)
+
+
+def test_a_goal_at_the_start_names_the_agent_and_the_tolerance(tmp_path):
+    """Such an agent counts as arrived before it moves: a run reported 100% success."""
+    path = _write(tmp_path, _broken(rovers__0__goal=[0.5, -0.6]))
+    with pytest.raises(ValueError, match=r"'rovers\[0\]\.goal'.*goal_tolerance_m.*rover_0"):
+        load_scenario(path)
+
+
+def test_two_rovers_on_one_spot_name_both_agents(tmp_path):
+    rovers = [ROVER, {"start": [0.5, -0.6], "goal": [9.5, 0.6]}]
+    with pytest.raises(ValueError, match="rover_0 and rover_1 would overlap") as err:
+        load_scenario(_write(tmp_path, _broken(rovers=rovers)))
+    assert "scenario.yaml" in str(err.value)
+
+
+def test_close_but_clear_agents_and_small_motions_load_and_run(tmp_path):
+    """Spacing is by each vehicle's footprint (drones 0.06 m, rovers 0.22 m in radius); a
+    drone may start above a rover; 1 mm circles and zero-length segments (a rest) are fine."""
+    data = _broken(
+        drones=[DRONE, {"start": [0.5, 0.2], "goal": [9.5, 0.2]}],
+        rovers=[
+            {"start": [0.5, 0.0], "goal": [9.5, -0.6]},
+            {"start": [0.5, -0.5], "goal": [9.5, 0.6]},
+        ],
+        obstacles__2__motion=_circle(1e-3),
+        obstacles__1__motion={"kind": "linear", "speed": 0.5, "points": [[5.0, -0.5]] * 2},
+    )
+    path = _write(tmp_path, data)
+    spec = load_scenario(path)
+    assert len(spec.drones) == 2 and len(spec.rovers) == 2
+    env = hetswarm_marl.parallel_env(scenario=str(path), n_drones=2, n_rovers=2)
+    try:
+        env.reset(seed=0)
+        obs, *_ = env.step({a: np.zeros(env.action_space(a).shape) for a in env.agents})
+        assert all(np.isfinite(o).all() for o in obs.values())
+    finally:
+        env.close()
+
+
+def test_env_refuses_a_subnormal_circle_instead_of_crashing_in_step():
+    """A 1e-310 m radius once passed and the first step() raised "math domain error"."""
+    spec = scenario_from_dict(_broken(obstacles__2__motion=_circle(1e-310)))
+    with pytest.raises(ValueError, match=r"'obstacles\[2\]\.motion\.radius'.*at least 0\.001 m"):
+        hetswarm_marl.parallel_env(scenario=spec)
+
+
+def test_default_footprints_match_the_vehicle_configs():
+    assert QuadrotorParams().collision_radius == DRONE_RADIUS_M
+    assert RoverParams().body_radius == ROVER_RADIUS_M
 
 
 def test_invalid_yaml_and_missing_file(tmp_path):
