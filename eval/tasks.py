@@ -12,6 +12,7 @@ from hetswarm_marl.scenarios.builtin import builtin_names, load_builtin
 from hetswarm_marl.scenarios.loader import load_scenario
 from hetswarm_marl.scenarios.spec import ScenarioSpec
 from hetswarm_marl.scenarios.suites import get_suite
+from hetswarm_marl.scenarios.team import expand_team
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,22 @@ def build_tasks(cfg: RunConfig) -> list[EpisodeTask]:
     tasks = []
     for suite in suites:
         for i, spec in enumerate(suite_scenarios(cfg, suite)):
+            _check_team_fits(spec, cfg, suite, i)
             tasks.append(
                 EpisodeTask(suite, i, spec, episode_seed(cfg.seed, i), cfg.seed, cfg.policies)
             )
     return tasks
+
+
+def _check_team_fits(spec: ScenarioSpec, cfg: RunConfig, suite: str, index: int) -> None:
+    """``ValueError`` naming the episode if the run's team cannot be placed in ``spec`` (the
+    env would refuse it at that episode's reset, after earlier episodes ran)."""
+    if len(spec.drones) == cfg.n_drones and len(spec.rovers) == cfg.n_rovers:
+        return
+    try:
+        expand_team(spec, cfg.n_drones, cfg.n_rovers)
+    except ValueError as exc:
+        raise ValueError(
+            f"{suite} episode {index}: {cfg.n_drones} drones and {cfg.n_rovers} rovers do not "
+            f"fit: {exc}"
+        ) from None

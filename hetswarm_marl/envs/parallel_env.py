@@ -29,7 +29,14 @@ from hetswarm_marl.scenarios.generator import (
 )
 from hetswarm_marl.scenarios.loader import load_scenario
 from hetswarm_marl.scenarios.reward import rewards, team_outcome
-from hetswarm_marl.scenarios.spec import ScenarioSpec, check_seed, short_repr, validate_scenario
+from hetswarm_marl.scenarios.spec import (
+    DRONE_RADIUS_M,
+    ROVER_RADIUS_M,
+    ScenarioSpec,
+    check_seed,
+    short_repr,
+    validate_scenario,
+)
 from hetswarm_marl.scenarios.team import expand_team
 from hetswarm_marl.sim.obstacles import ObstacleField
 from hetswarm_marl.sim.quadrotor import Quadrotor
@@ -208,9 +215,13 @@ class HetSwarmParallelEnv(ParallelEnv):
             radius = max(
                 DEFAULT_START_CLEARANCE_M, cfg.rover.body_radius, cfg.drone.collision_radius
             )
-            if spec is not src or radius > DEFAULT_START_CLEARANCE_M:
+            drone_r, rover_r = cfg.drone.collision_radius, cfg.rover.body_radius
+            bigger = drone_r > DRONE_RADIUS_M or rover_r > ROVER_RADIUS_M
+            if spec is not src or radius > DEFAULT_START_CLEARANCE_M or bigger:
                 label = f"scenario {short_repr(spec.name)}"
-                validate_scenario(spec, label, body_radius=radius)
+                validate_scenario(
+                    spec, label, body_radius=radius, drone_radius=drone_r, rover_radius=rover_r
+                )
         if _arena_of(spec).diagonal + 1.0 > self._pad_dist + 1e-9:
             raise ValueError(
                 f"scenario {short_repr(spec.name)}: arena is larger than the one the observation "

@@ -326,6 +326,15 @@ def test_bad_arguments_are_refused_before_the_output_folder_exists(
     assert not out.exists()
 
 
+def test_a_team_that_does_not_fit_a_scenario_is_refused_before_any_episode(tmp_path, capsys):
+    out = tmp_path / "never"
+    argv = ["--scenario", "paper-static-d", "--drones", "6", "--episodes", "1"]
+    err = refused([*argv, "--out", str(out)], capsys)
+    assert "custom episode 0: 6 drones and 1 rovers do not fit" in err
+    assert "cannot place drone_5" in err and "Traceback" not in err
+    assert not out.exists()
+
+
 def test_an_output_that_is_a_file_or_cannot_be_made_is_a_clear_error(
     tmp_path, short_scenarios, capsys
 ):

@@ -188,3 +188,19 @@ def test_builtins_match_the_paper_layouts():
     assert {o.kind for o in moving} == {"tall", "low"}
     with pytest.raises(ValueError, match="paper-static-a"):
         load_builtin("paper-static-z")
+
+
+def test_rovers_clear_for_the_default_chassis_overlap_for_a_longer_one(tmp_path):
+    """0.5 m apart clears two default rovers (0.22 m footprints), not two 0.8 m long ones."""
+    rovers = [
+        {"start": [0.5, 0.0], "goal": [9.5, -0.6]},
+        {"start": [0.5, -0.5], "goal": [9.5, 0.6]},
+    ]
+    path = _write(tmp_path, _broken(rovers=rovers))
+    env = hetswarm_marl.parallel_env(scenario=str(path), n_rovers=2)
+    env.reset(seed=0)
+    env.close()
+    long_rover = hetswarm_marl.parallel_env(scenario=str(path), n_rovers=2, rover={"length": 0.8})
+    with pytest.raises(ValueError, match="rover_0 and rover_1 would overlap"):
+        long_rover.reset(seed=0)
+    long_rover.close()
