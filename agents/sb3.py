@@ -7,7 +7,12 @@ algorithm, the learner agent, the mode (``replace`` or ``residual``: the expert 
 internally, on raw observations), the action repeat and, for a replace model, the observation
 history (``env.history`` frames ``env.history_stride`` decisions apart, stacked as
 ``agents.imitation.history`` says; defaults 1 and 1). Mismatches with ``env``/``agent`` and
-unreadable files are ``ValueError`` at load time.
+unreadable files are ``ValueError`` at load time. A model folder is untrusted input: every
+field of ``config.yaml`` and ``vecnormalize.npz`` that loading reads is checked for its kind
+and range, and the layer sizes the weights claim are checked on the tensors' shapes (layer to
+layer and against the env's spaces, within ``MAX_WIDTH``, ``MAX_LAYERS`` and
+``MAX_PARAMETERS``) before a network is built; a bad one is a ``ValueError`` naming the file
+and the field.
 
 Which model a directory means: ``best/`` (best on the validation seeds during training) if
 present, else the top-level ``model.zip`` (end of training), else the latest checkpoint.
@@ -41,7 +46,7 @@ import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -70,6 +75,16 @@ PICKLE_STATS_NAME = "vecnormalize.pkl"
 WEIGHTS_ENTRY = "policy.pth"
 ALLOW_PICKLE_ENV = "HETSWARM_ALLOW_PICKLE"
 MAX_WEIGHTS_BYTES = 1 << 30
+MAX_PARAMETERS = 1 << 26
+"""The most weights (tensor elements: 256 MB of float32) a ``policy.pth`` may hold, counted
+from the tensors' shapes before any is read. A shape can claim far more elements than the file
+stores (a stride-0 view of one number) and the rebuilt network would allocate them all; the
+largest shipped model has 1.1 M."""
+MAX_WIDTH = 4096
+"""The widest layer (or LSTM hidden size) a loaded network may have (the shipped models' widest
+is 512): checked on the weights' shapes before a network is built."""
+MAX_LAYERS = 16
+"""The most hidden layers of one MLP, LSTM layers or critics a loaded network may have."""
 MAX_STATS_ENTRY_BYTES = 16 << 20
 """An observation-statistics array is a few kB; a ``vecnormalize.npz`` entry that unpacks to
 more (a zip bomb in a downloaded model) is refused before it is decompressed."""
@@ -181,6 +196,8 @@ class ObsStats:
     clip_obs: float
     epsilon: float
     norm_obs: bool
+    count: float | None = None
+    """How many observations the statistics are of (``obs_count``; None: not recorded)."""
 
     def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
         if not self.norm_obs:
@@ -225,24 +242,80 @@ def _check_entry_sizes(path: Path, limit: int) -> None:
                 raise ValueError(f"entry {info.filename!r:.80} unpacks to {info.file_size} bytes")
 
 
+STATS_FIELDS = ("norm_obs", "obs_mean", "obs_var", "obs_count", "clip_obs", "epsilon")
+"""The fields of a ``vecnormalize.npz`` that a loaded policy or a warm start reads."""
+MAX_CLIP_OBS = float(np.finfo(np.float32).max)
+"""Normalised observations are clipped to ``clip_obs`` and then cast to float32: a larger
+bound would let them overflow to inf."""
+
+
 def read_stats(path: Path) -> ObsStats:
-    """The observation statistics in ``path`` (written by ``save_stats``); ValueError if the
-    file is unreadable, holds objects, or its values are not finite and consistent."""
+    """The observation statistics in ``path`` (written by ``save_stats``); ValueError naming
+    the file and the field if the file is unreadable, holds objects, lacks a field or a
+    field's value is of the wrong kind, not finite or inconsistent (``_obs_stats``)."""
     try:
         _check_entry_sizes(path, MAX_STATS_ENTRY_BYTES)
         with np.load(path, allow_pickle=False) as z:
-            raw = {k: z[k] for k in ("norm_obs", "obs_mean", "obs_var", "clip_obs", "epsilon")}
-    except Exception as exc:  # zipfile, OSError, KeyError, object arrays (ValueError) alike
+            raw = {k: z[k] for k in STATS_FIELDS if k in z.files}
+    except Exception as exc:  # zipfile, OSError, object arrays (ValueError) alike
         raise ValueError(f"cannot read normalisation statistics {path}: {exc}") from exc
-    mean, var = np.asarray(raw["obs_mean"], np.float64), np.asarray(raw["obs_var"], np.float64)
-    clip, eps = float(raw["clip_obs"]), float(raw["epsilon"])
-    if mean.ndim != 1 or var.shape != mean.shape:
-        raise ValueError(f"{path}: obs_mean {mean.shape} and obs_var {var.shape} must be (n,)")
-    if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(var)) and np.all(var >= 0)):
-        raise ValueError(f"{path}: obs_mean and obs_var must be finite, obs_var >= 0")
-    if not (np.isfinite(clip) and clip > 0 and np.isfinite(eps) and eps > 0):
-        raise ValueError(f"{path}: clip_obs and epsilon must be finite and > 0")
-    return ObsStats(mean, var, clip, eps, bool(raw["norm_obs"]))
+    try:
+        return _obs_stats(raw)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from exc
+
+
+def _obs_stats(raw: Mapping[str, np.ndarray]) -> ObsStats:
+    """``ObsStats`` of the arrays of a statistics file; ValueError naming the field."""
+    mean, var = _vector(raw, "obs_mean"), _vector(raw, "obs_var")
+    if var.shape != mean.shape:
+        raise ValueError(f"obs_mean {mean.shape} and obs_var {var.shape} differ in shape")
+    if np.any(var < 0):
+        raise ValueError("obs_var must be >= 0")
+    count = _number(raw, "obs_count") if "obs_count" in raw else None
+    clip, eps = _number(raw, "clip_obs", MAX_CLIP_OBS), _number(raw, "epsilon")
+    return ObsStats(mean, var, clip, eps, _flag(raw, "norm_obs"), count)
+
+
+def _field(raw: Mapping[str, np.ndarray], key: str) -> np.ndarray:
+    if key not in raw:
+        raise ValueError(f"{key} is missing")
+    return raw[key]
+
+
+def _kind(value: np.ndarray) -> str:
+    return f"a {value.dtype} array of shape {value.shape}"
+
+
+def _number(raw: Mapping[str, np.ndarray], key: str, most: float = np.inf) -> float:
+    """The field ``key``: one real number in (0, ``most``]."""
+    value = _field(raw, key)
+    if value.ndim != 0 or value.dtype.kind not in "fiu":
+        raise ValueError(f"{key} must be one number, got {_kind(value)}")
+    number = float(value)
+    if not (np.isfinite(number) and 0 < number <= most):
+        bound = f" and <= {most:g}" if np.isfinite(most) else ""
+        raise ValueError(f"{key} must be finite and > 0{bound}, got {number!r}")
+    return number
+
+
+def _flag(raw: Mapping[str, np.ndarray], key: str) -> bool:
+    """The field ``key``: one boolean."""
+    value = _field(raw, key)
+    if value.ndim != 0 or value.dtype.kind != "b":
+        raise ValueError(f"{key} must be one boolean, got {_kind(value)}")
+    return bool(value)
+
+
+def _vector(raw: Mapping[str, np.ndarray], key: str) -> np.ndarray:
+    """The field ``key``: a non-empty vector of finite real numbers (as float64)."""
+    value = _field(raw, key)
+    if value.ndim != 1 or value.size == 0 or value.dtype.kind not in "fiu":
+        raise ValueError(f"{key} must be a vector of real numbers, got {_kind(value)}")
+    vector = value.astype(np.float64)
+    if not np.all(np.isfinite(vector)):
+        raise ValueError(f"{key} holds non-finite values")
+    return vector
 
 
 class SB3Policy(HeldPolicy):
@@ -375,7 +448,8 @@ def resolve(path: str | Path) -> tuple[Path, Path]:
 
 
 def read_weights(algo: str, model_path: Path) -> dict[str, Any]:
-    """The policy's state dict from the zip's ``policy.pth`` (tensors only, never code)."""
+    """The policy's state dict from the zip's ``policy.pth`` (tensors only, never code);
+    ValueError if it claims more than ``MAX_PARAMETERS`` weights or holds non-finite ones."""
     import torch
 
     try:
@@ -391,49 +465,116 @@ def read_weights(algo: str, model_path: Path) -> dict[str, Any]:
         isinstance(k, str) and isinstance(v, torch.Tensor) for k, v in state.items()
     ):
         raise ValueError(f"cannot load {algo} model from {model_path}: not a state dict")
+    total = sum(v.numel() for v in state.values())
+    if total > MAX_PARAMETERS:  # before any pass over the values: a shape can claim terabytes
+        raise ValueError(
+            f"{model_path}: {WEIGHTS_ENTRY} claims {total} weights, over the limit of "
+            f"{MAX_PARAMETERS}"
+        )
     bad = [k for k, v in state.items() if v.is_floating_point() and not torch.isfinite(v).all()]
     if bad:
         raise ValueError(f"{model_path}: non-finite weights in {bad[:3]}")
     return state
 
 
-def _linears(state: dict[str, Any], prefix: str) -> list[tuple[int, int]]:
-    """(out, in) of the Linear layers ``<prefix>.<i>.weight`` of a Sequential, in order."""
+class Layer(NamedTuple):
+    """A Linear layer's weight in a state dict: its key, outputs and inputs."""
+
+    key: str
+    out: int
+    inp: int
+
+
+def _layer(state: dict[str, Any], key: str) -> Layer:
+    shape = tuple(state[key].shape)
+    if len(shape) != 2:
+        raise ValueError(f"{key:.80} has shape {shape}, not (outputs, inputs)")
+    return Layer(key, int(shape[0]), int(shape[1]))
+
+
+def _linears(state: dict[str, Any], prefix: str) -> list[Layer]:
+    """The Linear layers ``<prefix>.<i>.weight`` of a Sequential, in order."""
     pat = re.compile(rf"^{re.escape(prefix)}\.(\d+)\.weight$")
-    found = sorted(
-        (int(m.group(1)), tuple(v.shape)) for k, v in state.items() if (m := pat.match(k))
-    )
-    return [(s[0], s[1]) for _, s in found if len(s) == 2]
+    found = sorted((int(m.group(1)), k) for k in state if (m := pat.match(k)))
+    return [_layer(state, k) for _, k in found]
 
 
-def _linear(state: dict[str, Any], key: str) -> list[tuple[int, int]]:
-    shape = tuple(state[key].shape) if key in state else ()
-    return [(shape[0], shape[1])] if len(shape) == 2 else []
+def _linear(state: dict[str, Any], key: str) -> list[Layer]:
+    return [_layer(state, key)] if key in state else []
+
+
+def _check_chain(layers: list[Layer], inputs: int, outputs: int | None = None) -> None:
+    """ValueError unless the MLP ``layers`` (its head last) takes ``inputs``, each layer takes
+    what the one before gives, every width is in [1, ``MAX_WIDTH``], there are at most
+    ``MAX_LAYERS`` hidden layers and the head gives ``outputs`` (if given). Only shapes are
+    read: a hostile file is refused before a network of its sizes is allocated."""
+    if len(layers) > MAX_LAYERS + 1:
+        raise ValueError(
+            f"{layers[0].key:.80}: {len(layers) - 1} hidden layers, over the limit of {MAX_LAYERS}"
+        )
+    if inputs < 1:
+        raise ValueError(f"{layers[0].key:.80} takes {inputs} inputs")
+    for layer in layers:
+        if layer.inp != inputs:
+            raise ValueError(
+                f"{layer.key:.80} has shape ({layer.out}, {layer.inp}): it takes {layer.inp} "
+                f"inputs where the layer before gives {inputs}"
+            )
+        if not 1 <= layer.out <= MAX_WIDTH:
+            raise ValueError(f"{layer.key:.80} has {layer.out} outputs, outside [1, {MAX_WIDTH}]")
+        inputs = layer.out
+    if outputs is not None and inputs != outputs:
+        raise ValueError(f"{layers[-1].key:.80} gives {inputs} outputs, expected {outputs}")
 
 
 def network_shape(algo: str, state: dict[str, Any]) -> dict[str, Any]:
     """Observation size, action size, hidden widths (actor, critic) and critic count that the
-    weights of an SB3 ``MlpPolicy`` of ``algo`` imply; ValueError if they are not one."""
+    weights of an SB3 ``MlpPolicy`` of ``algo`` imply; ValueError if they are not one, or
+    one too large to rebuild (``_check_chain``, ``_check_lstm``), naming the tensor."""
     lstm = _lstm_shape(state) if algo == RECURRENT else None
     if algo in ON_POLICY:
         actor = _linears(state, "mlp_extractor.policy_net") + _linear(state, "action_net.weight")
-        critic = [o for o, _ in _linears(state, "mlp_extractor.value_net")]
-        n_critics = None
+        critic = _linears(state, "mlp_extractor.value_net") + _linear(state, "value_net.weight")
     else:
         head = _linear(state, "actor.mu.weight") if algo == "sac" else []
         actor = _linears(state, "actor.latent_pi" if algo == "sac" else "actor.mu") + head
-        critic = [o for o, _ in _linears(state, "critic.qf0")][:-1]
-        n_critics = len({m.group(1) for k in state if (m := re.match(r"critic\.qf(\d+)\.", k))})
+        critic = _linears(state, "critic.qf0")
+    what = f"the weights are not those of an SB3 {algo} {policy_alias(algo)}"
     if not actor or (algo == RECURRENT and lstm is None):
-        raise ValueError(f"the weights are not those of an SB3 {algo} {policy_alias(algo)}")
+        raise ValueError(what)
+    obs_dim = actor[0].inp if lstm is None else _check_lstm(state, lstm)
+    features = actor[0].inp if lstm is None else lstm["lstm_hidden_size"]
+    _check_chain(actor, features)
+    act_dim = actor[-1].out
+    if not critic:
+        head = "value_net.weight" if algo in ON_POLICY else "critic.qf0"
+        raise ValueError(f"{what}: there is no {head}")
+    _check_chain(critic, features if algo in ON_POLICY else obs_dim + act_dim, 1)
     return {
-        "obs_dim": actor[0][1] if lstm is None else int(state["lstm_actor.weight_ih_l0"].shape[1]),
-        "act_dim": actor[-1][0],
-        "pi": [o for o, _ in actor[:-1]],
-        "critic": critic,
-        "n_critics": n_critics,
+        "obs_dim": obs_dim,
+        "act_dim": act_dim,
+        "pi": [layer.out for layer in actor[:-1]],
+        "critic": [layer.out for layer in critic[:-1]],
+        "n_critics": None if algo in ON_POLICY else _critic_count(state, critic),
         "lstm": lstm,
     }
+
+
+def _critic_count(state: dict[str, Any], first: list[Layer]) -> int:
+    """How many Q-networks ``critic.qf<k>`` the weights hold; ValueError unless they are
+    ``qf0`` .. ``qf<n-1>``, at most ``MAX_LAYERS``, each of ``first``'s (``qf0``'s) shapes."""
+    found = {int(m.group(1)) for k in state if (m := re.match(r"critic\.qf(\d+)\.", k))}
+    if len(found) > MAX_LAYERS or found != set(range(len(found))):
+        raise ValueError(
+            f"critic.qf<k>: {len(found)} critics numbered up to {max(found)}; expected "
+            f"qf0 to qf<n-1>, at most {MAX_LAYERS}"
+        )
+    shapes = [(layer.out, layer.inp) for layer in first]
+    for k in sorted(found):
+        got = [(layer.out, layer.inp) for layer in _linears(state, f"critic.qf{k}")]
+        if got != shapes:
+            raise ValueError(f"critic.qf{k} has layers {got}, critic.qf0 {shapes}")
+    return len(found)
 
 
 def _lstm_shape(state: dict[str, Any]) -> dict[str, Any] | None:
@@ -449,6 +590,33 @@ def _lstm_shape(state: dict[str, Any]) -> dict[str, Any] | None:
         "n_lstm_layers": layers,
         "enable_critic_lstm": "lstm_critic.weight_ih_l0" in state,
     }
+
+
+def _check_lstm(state: dict[str, Any], lstm: dict[str, Any]) -> int:
+    """The observation size of the actor LSTM ``lstm`` (``_lstm_shape``); ValueError unless
+    its hidden size is in [1, ``MAX_WIDTH``], it has at most ``MAX_LAYERS`` layers and every
+    layer's weights (the critic LSTM's too) have the shapes an ``nn.LSTM`` of them has."""
+    hidden, layers = lstm["lstm_hidden_size"], lstm["n_lstm_layers"]
+    if not 1 <= hidden <= MAX_WIDTH or layers > MAX_LAYERS:
+        raise ValueError(
+            f"lstm_actor: hidden size {hidden} and {layers} layers; at most {MAX_WIDTH} "
+            f"and {MAX_LAYERS}"
+        )
+    obs_dim = int(state["lstm_actor.weight_ih_l0"].shape[1])
+    prefixes = ["lstm_actor"] + (["lstm_critic"] if lstm["enable_critic_lstm"] else [])
+    for prefix, k, kind in (
+        (p, k, kind) for p in prefixes for k in range(layers) for kind in ("ih", "hh")
+    ):
+        key = f"{prefix}.weight_{kind}_l{k}"
+        want = (4 * hidden, obs_dim if kind == "ih" and k == 0 else hidden)
+        if key not in state:
+            raise ValueError(f"{key} is missing ({prefix} of {layers} layers)")
+        got = tuple(state[key].shape)
+        if got != want:
+            raise ValueError(f"{key} has shape {got}, expected {want} (hidden size {hidden})")
+    if obs_dim < 1:
+        raise ValueError(f"lstm_actor.weight_ih_l0 takes {obs_dim} inputs")
+    return obs_dim
 
 
 def _arch_dict(algo: str, net_arch: Any) -> dict[str, list] | None:
@@ -492,10 +660,11 @@ def _checked(given: dict, algo: str, shape: dict[str, Any], where: Path) -> dict
 def policy_kwargs(cfg: dict, algo: str, shape: dict[str, Any], where: Path) -> dict[str, Any]:
     """Constructor arguments of the rebuilt policy: widths from the weights, checked against
     the config's ``hyper.policy_kwargs``; keys that need code to rebuild are refused."""
-    hyper = cfg.get("hyper") or {}
-    given = hyper.get("policy_kwargs") or {}
-    if not isinstance(hyper, dict) or not isinstance(given, dict):
-        raise ValueError(f"{where}: hyper and hyper.policy_kwargs must be mappings")
+    try:
+        hyper = config_section(cfg, "hyper")
+        given = config_section(hyper, "policy_kwargs", "hyper.policy_kwargs")
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from exc
     out = _checked(given, algo, shape, where)
     flags = {k: v for k, v in given.items() if k in STRUCTURAL_KWARGS}
     if "use_sde" in hyper:
@@ -597,6 +766,7 @@ def obs_stats_of(vecnormalize: Any) -> ObsStats:
         float(vecnormalize.clip_obs),
         float(vecnormalize.epsilon),
         bool(vecnormalize.norm_obs),
+        float(rms.count),
     )
 
 
@@ -656,18 +826,24 @@ def config_repeat(cfg: Mapping[str, Any]) -> int:
 
 
 def _env_section(cfg: Mapping[str, Any]) -> Mapping[str, Any]:
-    env = cfg.get("env") or {}
-    if not isinstance(env, Mapping):
-        raise ValueError(f"env must be a mapping, got {type(env).__name__}")
-    return env
+    return config_section(cfg, "env")
+
+
+def config_section(cfg: Mapping[str, Any], key: str, name: str | None = None) -> Mapping:
+    """``cfg[key]``, a mapping ({} if left out or null); ValueError naming it (``name``: its
+    dotted name, default ``key``) if it is anything else."""
+    value = cfg.get(key)
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{name or key} must be a mapping, got {type(value).__name__}")
+    return value
 
 
 def residual_settings(cfg: Mapping[str, Any]) -> dict[str, Any]:
     """A run config's ``residual`` section with every key the composition reads, those left
     out at ``RESIDUAL_DEFAULTS``; ValueError naming the key for a value of the wrong kind."""
-    res = cfg.get("residual") or {}
-    if not isinstance(res, Mapping):
-        raise ValueError(f"residual must be a mapping, got {type(res).__name__}")
+    res = config_section(cfg, "residual")
     out = {**RESIDUAL_DEFAULTS, **{k: v for k, v in res.items() if k in RESIDUAL_DEFAULTS}}
     for key in ("include_base_action", "gate"):
         if not isinstance(out[key], bool):
@@ -695,9 +871,13 @@ def check_shapes(
         )
 
 
-def obs_normalised(cfg: dict) -> bool:
-    """Whether the run normalised observations (``normalize.obs``, default true)."""
-    return bool((cfg.get("normalize") or {}).get("obs", True))
+def obs_normalised(cfg: Mapping[str, Any]) -> bool:
+    """Whether the run normalised observations (``normalize.obs``, default true); ValueError
+    if the config records anything but a mapping with true or false there."""
+    value = config_section(cfg, "normalize").get("obs", True)
+    if not isinstance(value, bool):
+        raise ValueError(f"normalize.obs must be true or false, got {value!r:.40}")
+    return value
 
 
 def check_stats(stats: Any, cfg: dict, obs_space: Any, where: Path) -> None:
@@ -723,13 +903,33 @@ def check_stats(stats: Any, cfg: dict, obs_space: Any, where: Path) -> None:
 
 
 def check_config(cfg: dict, agent: str, where: Path) -> None:
+    """ValueError naming ``where`` and the key unless ``cfg`` is a run config of a known
+    algorithm and mode for ``agent`` whose keys a deployed policy reads (``env``,
+    ``normalize``, ``hyper``, ``residual``) hold values of the right kind."""
     for key, valid in (("algo", ALGOS), ("mode", MODES)):
         if cfg.get(key) not in valid:
-            raise ValueError(f"{where}: {key} {cfg.get(key)!r} is not one of {list(valid)}")
+            raise ValueError(f"{where}: {key} {cfg.get(key)!r:.40} is not one of {list(valid)}")
     if cfg.get("learner") != agent:
         raise ValueError(
-            f"{where}: the model was trained for {cfg.get('learner')!r}, not {agent!r}"
+            f"{where}: the model was trained for {cfg.get('learner')!r:.40}, not {agent!r}"
         )
+    try:
+        check_fields(cfg)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from exc
+
+
+def check_fields(cfg: Mapping[str, Any]) -> None:
+    """ValueError naming the first of the keys a deployed policy reads beyond algo, mode and
+    learner whose value is of the wrong kind, so that none fails later with a raw error."""
+    config_repeat(cfg)
+    config_history(cfg)
+    config_history_stride(cfg)
+    config_trail(cfg)
+    obs_normalised(cfg)
+    config_section(config_section(cfg, "hyper"), "policy_kwargs", "hyper.policy_kwargs")
+    if cfg["mode"] == "residual":
+        residual_settings(cfg)
 
 
 # --- loading --------------------------------------------------------------------------------
@@ -777,7 +977,6 @@ def load_policy(path: str | Path, env: Any, agent: str, allow_pickle: bool = Fal
     check_config(cfg, agent, cfg_path)
     try:
         spaces = learner_spaces(env, agent, cfg)
-        config_repeat(cfg)
     except ValueError as exc:
         raise ValueError(f"{cfg_path}: {exc}") from exc
     if pickle_allowed(allow_pickle):

@@ -7,7 +7,9 @@ zip's ``policy.pth`` (``agents.sb3.read_weights``), the statistics ``vecnormaliz
 The folder must be a ``replace`` model of the same algorithm, learner, action repeat,
 observation history (frames and their stride; the stride is not compared for a single frame)
 and leader trail (``env.leader_trail``), with the same layer widths; any difference is a
-``ValueError`` naming it.
+``ValueError`` naming it. So is a malformed field of the folder's ``config.yaml`` or
+``vecnormalize.npz`` (``agents.sb3.read_stats``; ``obs_count`` must be there, finite, > 0 and
+small enough for ``VecNormalize`` to go on updating the statistics), before training starts.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ from typing import Any
 import numpy as np
 
 from agents.sb3 import (
+    ObsStats,
     config_history,
     config_history_stride,
     config_repeat,
     config_trail,
+    obs_normalised,
     read_config,
     read_stats,
     read_weights,
@@ -34,7 +38,19 @@ log = logging.getLogger(__name__)
 
 
 def _check_recorded(cfg: dict, expected: dict[str, Any], where: Path) -> None:
-    got = {
+    try:
+        got = _recorded(cfg)
+    except ValueError as exc:
+        raise ValueError(f"init_from {where}: {exc}") from exc
+    wrong = [f"{k}: {got[k]!r:.40} (this run: {v!r})" for k, v in expected.items() if got[k] != v]
+    if wrong:
+        raise ValueError(f"init_from {where.parent} does not fit this run: {'; '.join(wrong)}")
+
+
+def _recorded(cfg: dict) -> dict[str, Any]:
+    """What a folder's config records of the settings a warm start must share (and
+    ``normalize.obs``); ValueError naming the key for a value of the wrong kind."""
+    return {
         "mode": cfg.get("mode"),
         "algo": cfg.get("algo"),
         "learner": cfg.get("learner"),
@@ -42,10 +58,8 @@ def _check_recorded(cfg: dict, expected: dict[str, Any], where: Path) -> None:
         "env.history": config_history(cfg),
         "env.history_stride": _effective_stride(config_history(cfg), config_history_stride(cfg)),
         "env.leader_trail": config_trail(cfg),
+        "normalize.obs": obs_normalised(cfg),
     }
-    wrong = [f"{k}: {got[k]!r} (this run: {v!r})" for k, v in expected.items() if got[k] != v]
-    if wrong:
-        raise ValueError(f"init_from {where.parent} does not fit this run: {'; '.join(wrong)}")
 
 
 def _effective_stride(history: int, stride: int) -> int:
@@ -92,11 +106,26 @@ def _load_stats(venv: Any, path: Path, normalised: bool) -> None:
             f"{path}: clip_obs/epsilon {stats.clip_obs}/{stats.epsilon} differ "
             f"from this run's {venv.clip_obs}/{venv.epsilon} (normalize.clip_obs)"
         )
-    with np.load(path, allow_pickle=False) as z:
-        count = float(z["obs_count"])
     venv.obs_rms.mean = stats.mean.copy()
     venv.obs_rms.var = stats.var.copy()
-    venv.obs_rms.count = count
+    venv.obs_rms.count = _running_count(stats, path)
+
+
+def _running_count(stats: ObsStats, path: Path) -> float:
+    """The folder's ``obs_count``, for ``VecNormalize`` to go on updating its statistics;
+    ValueError naming ``path`` if it is missing (``read_stats`` checked it is finite and > 0)
+    or the running update's sums (count * var, count * mean**2) would overflow to inf (the
+    first rollout's observations would be NaN)."""
+    if stats.count is None:
+        raise ValueError(f"{path}: obs_count is missing (a warm start goes on from it)")
+    with np.errstate(over="ignore"):
+        sums = np.concatenate([stats.var * stats.count, np.square(stats.mean) * stats.count])
+    if not np.all(np.isfinite(sums)):
+        raise ValueError(
+            f"{path}: obs_count {stats.count:g} times obs_var or obs_mean**2 overflows; "
+            "VecNormalize could not update these statistics"
+        )
+    return stats.count
 
 
 def init_from_model(
@@ -127,6 +156,5 @@ def init_from_model(
     _check_recorded(cfg, expected, cfg_path)
     state = read_weights(algo, model_path)
     _load_weights(model, state, model_path)
-    normalised = bool((cfg.get("normalize") or {}).get("obs", True))
-    _load_stats(venv, stats_path(model_path), normalised)
+    _load_stats(venv, stats_path(model_path), obs_normalised(cfg))
     log.info("initialised the %s policy for %s from %s", algo, learner, model_path)

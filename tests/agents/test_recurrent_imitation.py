@@ -154,3 +154,39 @@ def test_feed_forward_weights_are_not_taken_for_a_recurrent_network():
     with pytest.raises(ValueError, match="do not match"):
         shape = network_shape("ppo", lstm)
         check_shapes((shape["obs_dim"],), (shape["act_dim"],), OBS, ACT, "rover_0", None)
+
+
+@pytest.mark.parametrize(
+    "edit,message",
+    [
+        (
+            {"lstm_actor.weight_ih_l0": torch.zeros(1).expand(4 * 5000, 3)},
+            r"lstm_actor: hidden size 5000 and 1 layers; at most 4096",
+        ),
+        (
+            {"lstm_actor.weight_hh_l0": torch.zeros(64, 0)},
+            r"lstm_actor.weight_hh_l0 has shape \(64, 0\), expected \(64, 16\)",
+        ),
+        (
+            {"lstm_actor.weight_ih_l40": torch.zeros(64, 16)},
+            r"lstm_actor.weight_ih_l1 is missing \(lstm_actor of 2 layers\)",
+        ),
+        (
+            {"lstm_critic.weight_ih_l0": torch.zeros(1).expand(64, 10**6)},
+            r"lstm_critic.weight_ih_l0 has shape \(64, 1000000\), expected \(64, 3\)",
+        ),
+        (
+            {"mlp_extractor.policy_net.0.weight": torch.zeros(32, 17)},
+            r"policy_net.0.weight has shape \(32, 17\): it takes 17 inputs where the layer "
+            r"before gives 16",
+        ),
+    ],
+    ids=["hidden too wide", "empty hh", "layer gap", "critic input", "mlp after the lstm"],
+)
+def test_hostile_lstm_sizes_are_refused_from_the_shapes(edit, message):
+    """LSTM sizes a hostile folder's weights claim are checked before anything is built:
+    hidden size and layers within the limits, every layer's weights of an ``nn.LSTM``'s shapes,
+    the actor's MLP taking the LSTM's output."""
+    state = recurrent_policy().state_dict() | edit
+    with pytest.raises(ValueError, match=message):
+        network_shape("recurrent_ppo", state)

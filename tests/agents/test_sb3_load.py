@@ -386,3 +386,254 @@ def test_a_zip_bomb_in_the_statistics_is_refused_before_unpacking(model_dirs, en
     message = r"vecnormalize.npz: entry 'obs_var.npy' unpacks to 671089\d\d bytes"
     with pytest.raises(ValueError, match=message):
         load_policy(folder, env, "rover_0")
+
+
+# --- hostile layer sizes, statistics and config fields ----------------------------------------
+
+
+def _write_weights(folder: Path, state: dict) -> None:
+    import torch
+
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    _rewrite_zip(
+        folder / "model.zip", lambda entries: entries.update({"policy.pth": buf.getvalue()})
+    )
+
+
+def _wide(shape: tuple[int, int]):
+    """A weight of ``shape`` that the file stores as one number (a stride-0 view)."""
+    import torch
+
+    return torch.zeros(1).expand(*shape)
+
+
+def _zeros(shape: tuple[int, int]):
+    import torch
+
+    return torch.zeros(shape)
+
+
+def _no_network_built(monkeypatch) -> None:
+    import agents.sb3
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a network was built from hostile weights")
+
+    monkeypatch.setattr(agents.sb3, "build_network", refuse)
+
+
+def _ppo_layers(obs: int, widths: list[int], act: int = 2, make=None) -> dict:
+    """The weights of a PPO policy (``widths``: hidden layers of both MLPs), shapes only."""
+    make = make or _wide
+    state, inputs = {}, obs
+    for i, width in enumerate(widths):
+        state[f"mlp_extractor.policy_net.{2 * i}.weight"] = make((width, inputs))
+        state[f"mlp_extractor.value_net.{2 * i}.weight"] = make((width, inputs))
+        inputs = width
+    state["action_net.weight"] = make((act, inputs))
+    state["value_net.weight"] = make((1, inputs))
+    return state
+
+
+def _rover_obs(env) -> int:
+    return env.observation_space("rover_0").shape[0]
+
+
+HOSTILE_WEIGHTS = {
+    # the tester's 24 KB zip: a (4e6, 0) layer made the loader allocate 1.4 GB
+    "zero-size layer": (
+        lambda obs: {
+            "mlp_extractor.policy_net.0.weight": _zeros((64, obs)),
+            "mlp_extractor.policy_net.2.weight": _zeros((4_000_000, 0)),
+            "action_net.weight": _zeros((2, 0)),
+        },
+        r"policy_net.2.weight has shape \(4000000, 0\): it takes 0 inputs",
+    ),
+    "too wide": (
+        lambda obs: _ppo_layers(obs, [64, 5000], make=_wide),
+        r"policy_net.2.weight has 5000 outputs, outside \[1, 4096\]",
+    ),
+    "too deep": (lambda obs: _ppo_layers(obs, [8] * 17), "17 hidden layers, over the limit of 16"),
+    "layers that do not chain": (
+        lambda obs: _ppo_layers(obs, [64, 64]) | {"action_net.weight": _wide((2, 32))},
+        r"action_net.weight has shape \(2, 32\): it takes 32 inputs where the layer before",
+    ),
+    "no output": (
+        lambda obs: _ppo_layers(obs, [64]) | {"value_net.weight": _wide((0, 64))},
+        r"value_net.weight has 0 outputs",
+    ),
+    "claims 100 M weights": (
+        lambda obs: _ppo_layers(obs, [4096] * 4, make=_wide),
+        r"policy.pth claims \d+ weights, over the limit of 67108864",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(HOSTILE_WEIGHTS))
+def test_hostile_layer_sizes_are_refused_before_a_network_is_built(
+    model_dirs, env, tmp_path, monkeypatch, case
+):
+    """A small model.zip whose tensors claim huge, empty or mismatched layers is refused from
+    their shapes, naming the file and the tensor, before a network of those sizes exists."""
+    make, message = HOSTILE_WEIGHTS[case]
+    folder = _copy(model_dirs["ppo"], tmp_path / "hostile")
+    _write_weights(folder, make(_rover_obs(env)))
+    assert (folder / "model.zip").stat().st_size < 64 << 10
+    _no_network_built(monkeypatch)
+    with pytest.raises(ValueError, match=message) as info:
+        load_policy(folder, env, "rover_0")
+    assert "hostile/model.zip" in str(info.value)
+
+
+def test_critics_that_are_not_copies_of_the_first_are_refused(
+    model_dirs, env, tmp_path, monkeypatch
+):
+    """SAC's critic count comes from the ``critic.qf<k>`` keys: 99 extra keys of one number
+    each must not make the loader build 100 full critics."""
+    import torch
+
+    from agents.sb3 import read_weights
+
+    folder = _copy(model_dirs["sac"], tmp_path / "critics")
+    state = read_weights("sac", folder / "model.zip")
+    _write_weights(folder, state | {"critic.qf99.0.weight": torch.zeros(1, 1)})
+    _no_network_built(monkeypatch)
+    with pytest.raises(
+        ValueError, match=r"critics/model.zip: critic.qf<k>: 3 critics numbered up to 99"
+    ):
+        load_policy(folder, env, "drone_0")
+    state["critic.qf1.0.weight"] = state["critic.qf1.0.weight"][:, :-1]
+    _write_weights(folder, state)
+    with pytest.raises(ValueError, match=r"critic.qf1 has layers"):
+        load_policy(folder, env, "drone_0")
+
+
+STATS_EDITS = {
+    "clip_obs array": (
+        lambda z: z | {"clip_obs": np.array([1.0, 2.0])},
+        "clip_obs must be one number",
+    ),
+    "clip_obs string": (lambda z: z | {"clip_obs": np.array("x")}, "clip_obs must be one number"),
+    "clip_obs float32 overflow": (lambda z: z | {"clip_obs": np.float64(1e39)}, "clip_obs must be"),
+    "epsilon 0": (lambda z: z | {"epsilon": np.float64(0.0)}, "epsilon must be finite and > 0"),
+    "norm_obs array": (
+        lambda z: z | {"norm_obs": np.array([True, False])},
+        "norm_obs must be one boolean",
+    ),
+    "norm_obs string": (
+        lambda z: z | {"norm_obs": np.array("yes")},
+        "norm_obs must be one boolean",
+    ),
+    "obs_mean strings": (
+        lambda z: z | {"obs_mean": np.array(["a"] * len(z["obs_mean"]))},
+        "obs_mean must be a vector of real numbers",
+    ),
+    "obs_mean complex": (
+        lambda z: z | {"obs_mean": z["obs_mean"] + 1j},
+        "obs_mean must be a vector of real numbers",
+    ),
+    "obs_mean nan": (
+        lambda z: z | {"obs_mean": z["obs_mean"] * np.nan},
+        "obs_mean holds non-finite",
+    ),
+    "obs_var negative": (lambda z: z | {"obs_var": -z["obs_var"]}, "obs_var must be >= 0"),
+    "obs_var shape": (
+        lambda z: z | {"obs_var": z["obs_var"][:-1]},
+        "obs_mean .* and obs_var .* differ",
+    ),
+    "obs_count nan": (
+        lambda z: z | {"obs_count": np.float64(np.nan)},
+        "obs_count must be finite and > 0",
+    ),
+    "obs_count negative": (
+        lambda z: z | {"obs_count": np.float64(-5)},
+        "obs_count must be finite and > 0",
+    ),
+    "obs_var missing": (
+        lambda z: {k: v for k, v in z.items() if k != "obs_var"},
+        "obs_var is missing",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(STATS_EDITS))
+def test_malformed_statistics_are_a_value_error_naming_file_and_field(
+    model_dirs, env, tmp_path, case
+):
+    edit, message = STATS_EDITS[case]
+    folder = _copy(model_dirs["ppo"], tmp_path / "stats")
+    arrays = edit(dict(np.load(folder / "vecnormalize.npz")))
+    np.savez(folder / "vecnormalize.npz", **arrays)
+    with pytest.raises(ValueError, match=rf"stats/vecnormalize.npz: {message}"):
+        load_policy(folder, env, "rover_0")
+
+
+def test_statistics_without_a_count_still_load_and_act(model_dirs, env, tmp_path):
+    """A deployed policy does not need ``obs_count`` (a warm start does)."""
+    folder = _copy(model_dirs["ppo"], tmp_path / "nocount")
+    arrays = dict(np.load(folder / "vecnormalize.npz"))
+    del arrays["obs_count"]
+    np.savez(folder / "vecnormalize.npz", **arrays)
+    obs, _ = env.reset(seed=0)
+    got = load_policy(folder, env, "rover_0").decide(obs["rover_0"])
+    np.testing.assert_array_equal(
+        got, load_policy(model_dirs["ppo"], env, "rover_0").decide(obs["rover_0"])
+    )
+
+
+CONFIG_EDITS = {
+    "normalize: true": (
+        "ppo",
+        lambda c: c | {"normalize": True},
+        "normalize must be a mapping, got bool",
+    ),
+    "normalize: [1]": (
+        "ppo",
+        lambda c: c | {"normalize": [1]},
+        "normalize must be a mapping, got list",
+    ),
+    "normalize.obs: 'false'": (
+        "ppo",
+        lambda c: c | {"normalize": {"obs": "false"}},
+        "normalize.obs must be true or false, got 'false'",
+    ),
+    "hyper: [1]": ("ppo", lambda c: c | {"hyper": [1]}, "hyper must be a mapping, got list"),
+    "hyper: x": ("ppo", lambda c: c | {"hyper": "x"}, "hyper must be a mapping, got str"),
+    "hyper.policy_kwargs: [1]": (
+        "ppo",
+        lambda c: c | {"hyper": {"policy_kwargs": [1]}},
+        "hyper.policy_kwargs must be a mapping, got list",
+    ),
+    "env: [1]": ("ppo", lambda c: c | {"env": [1]}, "env must be a mapping, got list"),
+    "env.history_stride: 1e9": (
+        "ppo",
+        lambda c: c | {"env": {"history_stride": 10**9}},
+        r"env.history_stride must be an integer in \[1, 4096\]",
+    ),
+    "env.leader_trail: 1": (
+        "ppo",
+        lambda c: c | {"env": {"leader_trail": 1}},
+        "env.leader_trail must be",
+    ),
+    "residual: x": ("sac", lambda c: c | {"residual": "x"}, "residual must be a mapping, got str"),
+    "residual.scale: x": (
+        "sac",
+        lambda c: c | {"residual": {"scale": "x"}},
+        "residual.scale must be",
+    ),
+    "learner: 100 kB list": ("ppo", lambda c: c | {"learner": ["x" * 100] * 1000}, "trained for"),
+}
+
+
+@pytest.mark.parametrize("case", list(CONFIG_EDITS))
+def test_malformed_config_fields_are_a_value_error_naming_file_and_field(
+    model_dirs, env, tmp_path, case
+):
+    algo, edit, message = CONFIG_EDITS[case]
+    folder = _copy(model_dirs[algo], tmp_path / "cfg")
+    cfg = edit(yaml.safe_load((folder / "config.yaml").read_text()))
+    (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
+    with pytest.raises(ValueError, match=message) as info:
+        load_policy(folder, env, CASES[algo][1])
+    assert "cfg/config.yaml" in str(info.value) and len(str(info.value)) < 300

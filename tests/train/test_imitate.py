@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -462,3 +464,94 @@ def test_training_view_and_deployed_policy_stack_the_same_frames(tmp_path, trail
     recorded = trail_episode(inner.env.obs_layout("rover_0"), raw) if trail else raw
     offline = stack_episode(recorded, 3, stride=8)[::2]
     np.testing.assert_array_equal(offline, np.stack(trained))
+
+
+# --- init_from a folder with malformed statistics or config fields ----------------------------
+
+
+@pytest.fixture(scope="module")
+def tiny_folder(tmp_path_factory):
+    """A replace model folder that fits ``tiny_run_config`` (PPO, rover_0, action repeat 2,
+    SB3's default widths, statistics clipped at 5), with random weights: no imitation run."""
+    from tests.agents.model_folders import write_model_folder
+
+    cfg = {
+        "algo": "ppo",
+        "mode": "replace",
+        "learner": "rover_0",
+        "env": {"action_repeat": 2},
+        "normalize": {"obs": True, "reward": False, "clip_obs": 5.0},
+        "hyper": {"policy_kwargs": {"net_arch": [64, 64]}},
+    }
+    env, _ = _short_episode_env()
+    return write_model_folder(tmp_path_factory.mktemp("tiny") / "folder", env, cfg)
+
+
+def tiny_run_config(tmp_path, folder) -> Path:
+    raw = merge(load_yaml("train/configs/smoke.yaml"), {"mode": "replace", "learner": "rover_0"})
+    raw = merge(raw, {"normalize": {"clip_obs": 5.0}, "init_from": str(folder)})
+    path = tmp_path / "ft.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_init_from_the_tiny_folder_takes_its_statistics(tiny_folder, tmp_path):
+    cfg = TrainConfig.from_dict(load_yaml(tiny_run_config(tmp_path, tiny_folder)))
+    venv = make_vec_env(cfg)
+    build_model(RunPlan(tmp_path / "ft", cfg, None), venv)
+    saved = np.load(tiny_folder / "vecnormalize.npz")
+    np.testing.assert_array_equal(venv.obs_rms.var, saved["obs_var"])
+    assert venv.obs_rms.count == float(saved["obs_count"])
+    venv.close()
+
+
+WARM_START_EDITS = {
+    "obs_count nan": ("npz", lambda z: z | {"obs_count": np.float64(np.nan)}, "obs_count must be"),
+    "obs_count 0": ("npz", lambda z: z | {"obs_count": np.float64(0.0)}, "obs_count must be"),
+    "obs_count missing": (
+        "npz",
+        lambda z: {k: v for k, v in z.items() if k != "obs_count"},
+        "obs_count is missing",
+    ),
+    "obs_count overflows the update": (
+        "npz",
+        lambda z: z | {"obs_count": np.float64(1e300), "obs_var": z["obs_var"] + 1e10},
+        "overflows",
+    ),
+    "obs_var inf": ("npz", lambda z: z | {"obs_var": z["obs_var"] + np.inf}, "obs_var holds non"),
+    "obs_mean string": (
+        "npz",
+        lambda z: z | {"obs_mean": z["obs_mean"].astype(str)},
+        "obs_mean must be a vector of real numbers",
+    ),
+    "normalize: true": ("yaml", lambda c: c | {"normalize": True}, "normalize must be a mapping"),
+    "normalize.obs: 'no'": (
+        "yaml",
+        lambda c: c | {"normalize": {"obs": "no"}},
+        "normalize.obs must be true or false",
+    ),
+    "env: x": ("yaml", lambda c: c | {"env": "x"}, "env must be a mapping"),
+}
+
+
+@pytest.mark.parametrize("case", list(WARM_START_EDITS))
+def test_init_from_malformed_fields_is_refused_before_the_run_starts(
+    tiny_folder, tmp_path, capsys, case
+):
+    """``python -m train --init-from`` a folder with a bad field: an error naming the file and
+    the field, at load time; no run is recorded (no config.yaml in --out)."""
+    kind, edit, message = WARM_START_EDITS[case]
+    folder = tmp_path / "folder"
+    shutil.copytree(tiny_folder, folder)
+    if kind == "npz":
+        np.savez(folder / "vecnormalize.npz", **edit(dict(np.load(folder / "vecnormalize.npz"))))
+        where = "folder/vecnormalize.npz"
+    else:
+        cfg = edit(yaml.safe_load((folder / "config.yaml").read_text()))
+        (folder / "config.yaml").write_text(yaml.safe_dump(cfg))
+        where = "folder/config.yaml"
+    out = tmp_path / "ft"
+    assert train_main(["--config", str(tiny_run_config(tmp_path, folder)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert where in err and re.search(message, err), err
+    assert not (out / "config.yaml").exists()
