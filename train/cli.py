@@ -102,16 +102,25 @@ def check_out_dir(out: Path) -> None:
         raise RunDirError(f"--out {out}: cannot create the run directory ({exc.strerror})") from exc
 
 
+def _remove_if_empty(made: Path | None) -> None:
+    """Remove the run directory this command made if a refused start left it empty."""
+    if made is not None and made.is_dir() and not any(made.iterdir()):
+        made.rmdir()
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     from train.runner import train
 
+    made: Path | None = None
     try:
         cfg = resolve_config(args)
+        made = None if Path(cfg.out).exists() else Path(cfg.out)
         check_out_dir(Path(cfg.out))
         out = train(cfg, resume=args.resume)
     except (RunDirError, ValueError, OSError) as exc:
+        _remove_if_empty(made)
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(f"run directory: {out}")

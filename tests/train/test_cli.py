@@ -218,3 +218,21 @@ def test_an_alias_bomb_config_is_refused_fast_with_bounded_memory(tmp_path, no_t
     tracemalloc.stop()
     assert code == 2 and str(cfg) in err
     assert peak < 50e6
+
+
+@pytest.mark.parametrize("existed", [False, True])
+def test_a_start_refused_at_build_time_leaves_out_as_it_was(existed, tmp_path, monkeypatch, capsys):
+    """A run directory the command made is removed again when training refuses to start; one
+    the user made (empty) is kept."""
+    import train.runner
+
+    def refuse_at_build(*_args, **_kwargs):
+        raise ValueError("model folder x/vecnormalize.npz: obs_count is missing")
+
+    monkeypatch.setattr(train.runner, "train", refuse_at_build)
+    out = tmp_path / "run"
+    if existed:
+        out.mkdir()
+    code, err = _run(["--out", str(out)], capsys)
+    assert code == 2 and "obs_count is missing" in err
+    assert out.exists() == existed

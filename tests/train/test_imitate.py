@@ -539,7 +539,7 @@ def test_init_from_malformed_fields_is_refused_before_the_run_starts(
     tiny_folder, tmp_path, capsys, case
 ):
     """``python -m train --init-from`` a folder with a bad field: an error naming the file and
-    the field, at load time; no run is recorded (no config.yaml in --out)."""
+    the field, at load time; nothing is left behind (the --out it made is removed again)."""
     kind, edit, message = WARM_START_EDITS[case]
     folder = tmp_path / "folder"
     shutil.copytree(tiny_folder, folder)
@@ -554,4 +554,4 @@ def test_init_from_malformed_fields_is_refused_before_the_run_starts(
     assert train_main(["--config", str(tiny_run_config(tmp_path, folder)), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert where in err and re.search(message, err), err
-    assert not (out / "config.yaml").exists()
+    assert not out.exists()
