@@ -1,12 +1,17 @@
-"""``python -m train.distill``: a threat residual for the drone, learned from ``expert+check``.
+"""``python -m train.distill``: a threat residual learned from a teacher that corrects the
+expert: the drone's from ``expert+check``, the rover's from ``oracle-rover``.
 
 Example::
 
     python -m train.distill --config train/configs/distill_drone_check.yaml --out runs/dd
     python -m eval --suite failure --policy drone_0=runs/dd
+    python -m train.distill --config train/configs/distill_rover_oracle.yaml --out runs/dr
 
-The teacher is ``expert+check`` (``agents.residual.threat_check``): the expert drone with a
-scripted constant-velocity check against fast obstacles. The learner is the SAC actor of the
+The drone's teacher is ``expert+check`` (``agents.residual.threat_check``): the expert drone
+with a scripted constant-velocity check against fast obstacles. The rover's is privileged
+(``train.oracle_rover``): the expert rover whose moving-obstacle check reads every moving
+obstacle's true future from the scenario, which no deployed policy can; its student sees only
+the observation. The learner is the SAC actor of the
 residual that ``--config`` describes (a ``python -m train`` config: ``mode: residual``,
 ``algo: sac``, ``residual.features: threat``, ``residual.gate: true``, ``env.action_repeat:
 1``, ``normalize.obs: false``). Stage ``bc`` rolls out ``--episodes`` training layouts of the
@@ -51,6 +56,7 @@ from train.config import TrainConfig, load_yaml, merge
 from train.curve import EVAL_NAME, write_run_curve
 from train.envs import SuiteSampler, make_parallel_env, make_team
 from train.evaluate import summarize, validate, validation_tasks
+from train.oracle_rover import OracleRoverTeacher
 from train.rundir import write_config
 from train.runner import record
 from train.stages import write_rows
@@ -86,6 +92,19 @@ class Schedule:
                 raise ValueError(f"--{name.replace('_', '-')} must be in [0, 1], got {value}")
 
 
+TEACHERS = {"drone_0": "expert+check", "rover_0": "oracle-rover"}
+"""Each learner's teacher: the scripted drone check; the privileged rover
+(``train.oracle_rover``)."""
+
+
+def make_teacher(learner: str, env: Any, team: dict[str, Any], layout: Any) -> Any:
+    """The learner's teacher for the episode ``env`` was just reset to (``team``: reset)."""
+    if learner == "rover_0":
+        return OracleRoverTeacher(env, learner)
+    vmax = float(env.config.drone.max_speed_xy)
+    return ThreatCheckDrone(team[learner], layout, vmax)
+
+
 def check_config(cfg: TrainConfig) -> None:
     """Refuse a config the teacher cannot label (ValueError naming the field)."""
     res = cfg.residual
@@ -101,8 +120,10 @@ def check_config(cfg: TrainConfig) -> None:
     for name, got, want in wanted:
         if got != want:
             raise ValueError(f"train.distill needs {name}: {want} (the config says {got!r})")
-    if not cfg.learner.startswith("drone"):
-        raise ValueError(f"train.distill's teacher drives a drone, not learner {cfg.learner!r}")
+    if cfg.learner not in TEACHERS:
+        raise ValueError(
+            f"train.distill has a teacher for {', '.join(TEACHERS)}, not learner {cfg.learner!r}"
+        )
 
 
 def save_folder(policy: Any, folder: Path, cfg: TrainConfig) -> None:
@@ -199,8 +220,7 @@ class Distiller:
         for policy in team.values():
             policy.reset()
         agent = self.cfg.learner
-        vmax = float(self.env.config.drone.max_speed_xy)
-        teacher = ThreatCheckDrone(team[agent], self.layout, vmax)
+        teacher = make_teacher(agent, self.env, team, self.layout)
         scale = self.cfg.residual.scale
         return rollout(
             self.env, obs, agent, team, teacher, self.gate, self.view, scale, act, beta, self.rng
@@ -230,7 +250,7 @@ class Distiller:
 
     def _write_summary(self) -> None:
         data = {
-            "teacher": "expert+check",
+            "teacher": TEACHERS[self.cfg.learner],
             "schedule": dataclasses.asdict(self.schedule),
             "fit": dataclasses.asdict(self.fit_cfg),
             "stages": self.stages,
@@ -255,7 +275,8 @@ def _copy_folder(src: Path, dst: Path) -> None:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m train.distill",
-        description="Learn a drone threat residual from expert+check (BC, then DAgger).",
+        description="Learn a threat residual from a teacher (BC, then DAgger): the drone's "
+        "from expert+check, the rover's from the privileged oracle-rover.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=__doc__,
     )

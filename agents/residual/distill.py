@@ -1,11 +1,17 @@
-"""Distilling the scripted drone check into a learned threat residual (DAgger).
+"""Distilling a teacher's corrections of the expert into a learned threat residual (DAgger).
 
-The teacher (``agents.residual.threat_check.ThreatCheckDrone``) corrects the expert drone's
-command against fast obstacles. A threat residual (``ThreatView`` input, ``ThreatGate``,
-``clip(expert + scale * delta)``, deciding every env step) can express that correction: the
-view holds the expert's planar command and the fast obstacles' surface vectors, distances,
-velocities and radii in the goal frame, which is all the teacher reads. ``teacher_delta`` is
-the label: the teacher's correction as the residual's ``delta`` in that frame.
+A teacher (``Teacher``) corrects the expert's action: for the drone the scripted check
+``agents.residual.threat_check.ThreatCheckDrone`` against fast obstacles; for the rover, a
+privileged expert whose moving-obstacle check knows the obstacles' futures
+(``train.oracle_rover``; a stateful teacher, advanced on every env step).
+
+A threat residual (``ThreatView`` input, ``ThreatGate``, ``clip(expert + scale * delta)``,
+deciding every env step) can express such a correction: the view holds the expert's command
+and the fast obstacles' surface vectors, distances, velocities and radii in the goal frame,
+which is all the drone's teacher reads (the rover's reads more than any observation holds, so
+its student learns what of it the observation predicts). ``teacher_delta`` is the label: the
+teacher's correction as the residual's ``delta`` in that frame (a rover's in its body frame,
+as the rover's residual acts).
 
 ``rollout`` plays one episode with the learner's residual composed on the expert exactly as the
 deployed ``ResidualPolicy`` composes it (gate closed: no correction; open: the residual's
@@ -19,19 +25,26 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from agents.base import Policy
 from agents.residual.compose import compose
 from agents.residual.gate import ThreatGate
-from agents.residual.threat_check import ThreatCheckDrone
 from agents.residual.threat_view import ThreatView
 from hetswarm_marl.envs.infos import termination_reason_name
 
 MAX_EPISODE_STEPS = 100_000
 """Refuse an episode longer than this (the env's time limit ends one far sooner)."""
+
+
+class Teacher(Protocol):
+    """Labels the gated steps: ``corrected(obs, base)`` is the teacher's action for ``obs``
+    (``base`` itself, the very object, where it keeps the expert's). A stateful teacher also
+    has ``advance(obs)``, which ``rollout`` calls on every env step before any label."""
+
+    def corrected(self, obs: np.ndarray, base: np.ndarray) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -46,7 +59,7 @@ class Labelled:
 
 
 def teacher_delta(
-    teacher: ThreatCheckDrone, view: ThreatView, obs: np.ndarray, base: np.ndarray, scale: float
+    teacher: Teacher, view: ThreatView, obs: np.ndarray, base: np.ndarray, scale: float
 ) -> np.ndarray:
     """The teacher's correction of ``base`` (the expert's action for ``obs``) as a residual
     ``delta`` in the goal frame of ``view`` (``clip(base + scale * delta)`` gives the teacher's
@@ -55,6 +68,9 @@ def teacher_delta(
     delta = np.zeros(len(base), np.float32)
     if fixed is base:
         return delta
+    if view.rover:  # (speed, yaw rate) in the body frame, as the residual's delta
+        d = (np.asarray(fixed, np.float64) - np.asarray(base, np.float64)) / scale
+        return np.clip(d, -1.0, 1.0).astype(np.float32)
     d = (np.asarray(fixed[:2], np.float64) - np.asarray(base[:2], np.float64)) / scale
     e, left = view.frame(np.asarray(obs, np.float64))
     delta[0] = d[0] * e[0] + d[1] * e[1]
@@ -67,7 +83,7 @@ def rollout(
     obs: Mapping[str, np.ndarray],
     learner: str,
     team: Mapping[str, Policy],
-    teacher: ThreatCheckDrone,
+    teacher: Teacher,
     gate: ThreatGate,
     view: ThreatView,
     scale: float,
@@ -79,6 +95,7 @@ def rollout(
     learner's entry its expert, all reset; ``residual``: view -> delta, None for the teacher
     alone)."""
     base_policy = team[learner]
+    advance = getattr(teacher, "advance", None)
     views, labels = [], []
     teacher_steps = steps = 0
     infos: dict = {}
@@ -88,6 +105,8 @@ def rollout(
         actions = {a: team[a].predict(obs[a])[0] for a in env.agents if a != learner}
         o = np.asarray(obs[learner], np.float32)
         base = np.asarray(base_policy.predict(o)[0], np.float32)
+        if advance is not None:
+            advance(o)
         delta = np.zeros_like(base)
         if gate(o):
             v = view.observe(o, base)

@@ -165,7 +165,6 @@ def test_bad_flags_are_named_before_anything_is_written(tmp_path, flag, value, w
         ({"normalize": {"obs": True}}, "normalize.obs"),
         ({"env": {"action_repeat": 4}}, "env.action_repeat"),
         ({"algo": "ppo", "hyper": {}}, "algo"),
-        ({"learner": "rover_0"}, "learner 'rover_0'"),
     ],
 )
 def test_configs_the_teacher_cannot_label_are_refused(tmp_path, change, field, capsys):
