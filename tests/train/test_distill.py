@@ -17,6 +17,7 @@ from agents.residual.distill import FitConfig, fit, rollout, teacher_delta
 from agents.residual.threat_check import ThreatCheckDrone
 from agents.sb3 import load_policy, policy_class
 from hetswarm_marl.envs.layout import OBSTACLE_FEATURES
+from tests.train.conftest import failure_env_fixture, short_distill_config
 from train import distill
 
 CONFIG = "train/configs/distill_drone_check.yaml"
@@ -48,12 +49,7 @@ def _crossing_obs(env, obs, layout):
     return out
 
 
-@pytest.fixture(scope="module")
-def drone_env():
-    env = hetswarm_marl.parallel_env(scenario="failure")
-    obs, _ = env.reset(seed=5)
-    yield env, obs
-    env.close()
+drone_env = pytest.fixture(scope="module")(failure_env_fixture)
 
 
 def test_the_label_composes_to_the_teachers_action(drone_env):
@@ -111,12 +107,7 @@ def test_teacher_rollout_labels_every_gated_step(drone_env):
 
 @pytest.fixture
 def short_config(tmp_path):
-    raw = yaml.safe_load(Path(CONFIG).read_text())
-    raw["env"]["time_limit_s"] = 10.0  # long enough to meet the fast obstacle
-    raw["eval"] |= {"episodes": 2, "time_limit_s": 3.0}
-    path = tmp_path / "distill.yaml"
-    path.write_text(yaml.safe_dump(raw))
-    return path
+    return short_distill_config(tmp_path, CONFIG, 10.0, 2)  # long enough to meet the crosser
 
 
 def test_a_short_run_writes_loadable_stages_and_its_curve(tmp_path, short_config, capsys):

@@ -6,13 +6,10 @@ that ``python -m eval``'s loader reads."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-import hetswarm_marl
 from agents.expert import make_expert_team
 from agents.expert.avoidance import AvoidParams, MovingObstacleCheck, arc_table
 from agents.expert.follower import Obstacle
@@ -21,6 +18,7 @@ from agents.residual.distill import teacher_delta
 from agents.sb3 import load_policy
 from hetswarm_marl.scenarios.spec import ObstacleSpec
 from hetswarm_marl.sim.motion import Motion
+from tests.train.conftest import failure_env_fixture, short_distill_config
 from train import distill
 from train.oracle_rover import OracleCheck, OracleRoverTeacher
 
@@ -55,12 +53,7 @@ def test_the_oracle_sees_a_turn_the_constant_velocity_check_misses():
     assert not np.allclose(known, expert, atol=1e-3)
 
 
-@pytest.fixture(scope="module")
-def rover_env():
-    env = hetswarm_marl.parallel_env(scenario="failure")
-    obs, _ = env.reset(seed=3)
-    yield env, obs
-    env.close()
+rover_env = pytest.fixture(scope="module")(failure_env_fixture)
 
 
 def test_the_teacher_agrees_with_the_expert_without_movers_and_its_label_composes(rover_env):
@@ -80,12 +73,7 @@ def test_the_teacher_agrees_with_the_expert_without_movers_and_its_label_compose
 
 @pytest.fixture
 def short_config(tmp_path):
-    raw = yaml.safe_load(Path(CONFIG).read_text())
-    raw["env"]["time_limit_s"] = 20.0  # long enough for the rover to meet the fast obstacle
-    raw["eval"] |= {"episodes": 1, "time_limit_s": 3.0}
-    path = tmp_path / "distill.yaml"
-    path.write_text(yaml.safe_dump(raw))
-    return path
+    return short_distill_config(tmp_path, CONFIG, 20.0, 1)  # long enough to meet the crosser
 
 
 def test_a_short_rover_run_writes_a_rover_residual_eval_loads(tmp_path, short_config, rover_env):
