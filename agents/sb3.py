@@ -104,6 +104,9 @@ RESIDUAL_DEFAULTS: dict[str, Any] = {
 training's ``train.config.ResidualSection`` (a test holds them equal), so a config written by
 hand or before a key existed deploys the composition it trained with."""
 ENV_DEFAULTS: dict[str, int] = {"action_repeat": 4, "history": 1, "history_stride": 1}
+MAX_REPEAT = 4096
+"""The longest action repeat a run config may record (85 s at 48 Hz: longer than any episode,
+so a larger one would only hold the first decision for ever)."""
 """The same for the ``env`` keys a deployed policy reads (``train.config.EnvSection``)."""
 
 STRUCTURAL_KWARGS = (
@@ -820,8 +823,10 @@ def config_repeat(cfg: Mapping[str, Any]) -> int:
     """Env steps per decision a run config records: ``env.action_repeat`` (training's default
     when left out)."""
     repeat = _env_section(cfg).get("action_repeat", ENV_DEFAULTS["action_repeat"])
-    if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
-        raise ValueError(f"env.action_repeat must be an integer >= 1, got {repeat!r:.40}")
+    if isinstance(repeat, bool) or not isinstance(repeat, int) or not 1 <= repeat <= MAX_REPEAT:
+        raise ValueError(
+            f"env.action_repeat must be an integer in [1, {MAX_REPEAT}], got {repeat!r:.40}"
+        )
     return repeat
 
 

@@ -15,7 +15,7 @@ from typing import Any
 
 from agents.ensemble import is_ensemble
 from agents.residual.gate import GateParams
-from agents.sb3 import ALGOS, MODES, ON_POLICY
+from agents.sb3 import ALGOS, MAX_REPEAT, MODES, ON_POLICY
 from hetswarm_marl.config import RewardConfig, read_data_file
 from hetswarm_marl.envs.vector.env import MAX_NUM_ENVS
 from train.hyper import check_hyper
@@ -131,6 +131,10 @@ class EnvSection:
 
     def __post_init__(self) -> None:
         _positive_int(self.action_repeat, "env.action_repeat")
+        if self.action_repeat > MAX_REPEAT:
+            raise ValueError(
+                f"env.action_repeat must be <= {MAX_REPEAT}, got {_short(self.action_repeat)}"
+            )
         _one_of(self.reward, ("agent", "team"), "env.reward")
         valid = tuple(f.name for f in dataclasses.fields(RewardConfig))
         if not isinstance(self.reward_weights, dict):

@@ -611,6 +611,11 @@ CONFIG_EDITS = {
         lambda c: c | {"env": {"history_stride": 10**9}},
         r"env.history_stride must be an integer in \[1, 4096\]",
     ),
+    "env.action_repeat: 1e18": (
+        "ppo",
+        lambda c: c | {"env": {"action_repeat": 10**18}},
+        r"env.action_repeat must be an integer in \[1, 4096\]",
+    ),
     "env.leader_trail: 1": (
         "ppo",
         lambda c: c | {"env": {"leader_trail": 1}},

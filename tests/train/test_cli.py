@@ -127,6 +127,7 @@ def test_resume_of_a_missing_run_is_refused(make, tmp_path, no_training, capsys)
         ("eval: {episodes: 0}\n", "eval.episodes"),
         ("algo: {a: 1}\n", "unknown algorithm"),
         ("num_envs: 100000\n", "num_envs must be <= 1024"),
+        ("env: {action_repeat: 1000000000000000000}\n", "env.action_repeat must be <= 4096"),
     ],
 )
 def test_a_bad_config_is_refused_before_anything_is_created(
