@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import importlib
 import logging
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -284,7 +285,18 @@ def _overrides(text: str, kind: str, module: ModuleType, items: list[str]) -> di
             values[name] = module.parse_override(name, value)
         except ValueError as exc:
             raise PolicyError(f"policy {text!r}: {exc}") from exc
+        if not _finite(values[name]):
+            raise PolicyError(
+                f"policy {text!r}: parameter {name!r} must be a finite number, got {value!r:.40}"
+            )
     return values
+
+
+def _finite(value: Any) -> bool:
+    """False for a float (or a tuple holding one) that is NaN or infinite."""
+    if isinstance(value, tuple):
+        return all(_finite(v) for v in value)
+    return not isinstance(value, float) or math.isfinite(value)
 
 
 def _value_text(module: ModuleType, name: str, value: Any) -> str:
