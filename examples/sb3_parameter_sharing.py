@@ -29,6 +29,8 @@ local observations only (no centralised critic); SuperSuit's indicator is ``max(
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -204,7 +206,32 @@ def parse_args(argv=None):
     p.add_argument("--time-limit", type=float, default=2.0, help="episode time limit (s)")
     p.add_argument("--save", default=None, help="save the policy here (.zip)")
     p.add_argument("--seed", type=int, default=0)
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    check_args(p, args)
+    return args
+
+
+def check_args(p: argparse.ArgumentParser, args) -> None:
+    """``p.error`` naming the flag for a value training cannot use, and for a ``--save`` that
+    would replace a file (checked before any training)."""
+    for flag, value, low, high in (
+        ("--steps", args.steps, 1, 10**9),
+        ("--n-envs", args.n_envs, 1, 64),
+        ("--n-steps", args.n_steps, 1, 10**6),
+        ("--batch-size", args.batch_size, 1, 10**6),
+        ("--epochs", args.epochs, 1, 1000),
+        ("--hidden", args.hidden, 1, 4096),
+    ):
+        if not low <= value <= high:
+            p.error(f"{flag} must be an integer in [{low}, {high}], got {value}")
+    if not (math.isfinite(args.lr) and 0 < args.lr <= 1):
+        p.error(f"--lr must be a finite number in (0, 1], got {args.lr}")
+    if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        p.error(f"--time-limit must be a finite number > 0, got {args.time_limit}")
+    if args.save:
+        target = args.save if args.save.endswith(".zip") else f"{args.save}.zip"
+        if os.path.exists(target):
+            p.error(f"--save {args.save}: {target} exists (nothing was overwritten)")
 
 
 def main(argv=None) -> dict[str, float]:

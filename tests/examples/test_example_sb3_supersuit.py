@@ -52,3 +52,27 @@ def test_tiny_parameter_shared_ppo(vec, tmp_path):
     assert stats["timesteps"] >= 256
     assert stats["action_dim"] == 3
     assert (tmp_path / "ppo.zip").exists()
+
+
+@pytest.mark.parametrize(
+    ("flags", "named"),
+    [
+        (["--n-envs", "0"], "--n-envs must be an integer in [1, 64], got 0"),
+        (["--lr", "1e308"], "--lr must be a finite number in (0, 1]"),
+        (["--time-limit", "nan"], "--time-limit must be a finite number > 0"),
+    ],
+)
+def test_bad_flags_are_named_before_training(flags, named, capsys):
+    with pytest.raises(SystemExit):
+        ex.main(flags)
+    assert named in capsys.readouterr().err
+
+
+def test_save_never_replaces_an_existing_model(tmp_path, capsys):
+    kept = tmp_path / "ppo.zip"
+    kept.write_bytes(b"an earlier model")
+    for target in (kept, tmp_path / "ppo"):  # SB3 appends .zip to a bare name
+        with pytest.raises(SystemExit):
+            ex.main(["--steps", "64", "--save", str(target)])
+        assert "exists (nothing was overwritten)" in capsys.readouterr().err
+    assert kept.read_bytes() == b"an earlier model"
