@@ -751,12 +751,18 @@ def load_pickled_stats(path: Path | None) -> Any:
     """Unpickle VecNormalize statistics (without a venv), or None. Runs the file's code."""
     if path is None:
         return None
+    from stable_baselines3.common.vec_env import VecNormalize
+
     try:
         with path.open("rb") as f:
             stats = pickle.load(f)
-        stats.training = False
     except Exception as exc:
         raise ValueError(f"cannot read normalisation statistics {path}: {exc}") from exc
+    if not isinstance(stats, VecNormalize) or not hasattr(stats, "obs_rms"):
+        raise ValueError(
+            f"{path}: not the pickle of an SB3 VecNormalize (it holds a {type(stats).__name__})"
+        )
+    stats.training = False
     return stats
 
 

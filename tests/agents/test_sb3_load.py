@@ -642,3 +642,14 @@ def test_malformed_config_fields_are_a_value_error_naming_file_and_field(
     with pytest.raises(ValueError, match=message) as info:
         load_policy(folder, env, CASES[algo][1])
     assert "cfg/config.yaml" in str(info.value) and len(str(info.value)) < 300
+
+
+def test_a_pickle_that_is_not_vecnormalize_statistics_is_named(tmp_path):
+    import pickle
+
+    from agents.sb3 import load_pickled_stats
+
+    path = tmp_path / "vecnormalize.pkl"
+    path.write_bytes(pickle.dumps({"clip_obs": 10.0}))
+    with pytest.raises(ValueError, match=r"vecnormalize\.pkl: not the pickle of an SB3 VecNormal"):
+        load_pickled_stats(path)
