@@ -79,8 +79,12 @@ Version history
 
 from __future__ import annotations
 
-from pettingzoo.utils.conversions import parallel_to_aec
+from typing import Any
 
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
+
+from hetswarm_marl.envs.actions import validate_actions
 from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv
 
 
@@ -89,9 +93,33 @@ def parallel_env(**kwargs) -> HetSwarmParallelEnv:
     return HetSwarmParallelEnv(**kwargs)
 
 
+class HetSwarmAECEnv(parallel_to_aec_wrapper):
+    """PettingZoo's conversion of the parallel env, with each agent's action checked at its
+    own ``step`` (shape, numbers, finiteness: the parallel env's ``validate_actions``) before it
+    is buffered: a bad action raises ``ValueError`` naming that agent, is not kept, and the
+    same agent is still to act. A done agent's step takes ``None`` only."""
+
+    def step(self, action: Any) -> None:
+        agent = self.agent_selection
+        if self.terminations[agent] or self.truncations[agent]:
+            if action is not None:
+                raise ValueError(
+                    f"{agent!r} is done (terminated or truncated): its step takes None, got "
+                    f"{type(action).__name__}"
+                )
+            return super().step(None)
+        if action is None:
+            raise ValueError(
+                f"action of {agent!r} is None; a live agent needs an action of shape "
+                f"{self.env.action_space(agent).shape} (None is for agents that are done)"
+            )
+        checked = validate_actions({agent: action}, [agent], self.env.action_spaces)[agent]
+        return super().step(checked)
+
+
 def raw_env(**kwargs):
-    """The AEC version, by PettingZoo's conversion."""
-    return parallel_to_aec(parallel_env(**kwargs))
+    """The AEC version: PettingZoo's conversion (``HetSwarmAECEnv``), order enforced."""
+    return OrderEnforcingWrapper(HetSwarmAECEnv(parallel_env(**kwargs)))
 
 
 env = raw_env

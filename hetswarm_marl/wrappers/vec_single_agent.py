@@ -143,7 +143,29 @@ class SingleAgentVecEnv(VecEnv):
 
     # ------------------------------------------------------------------ step
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float32)
+        """``actions``: the learner's action of every world, shape ``(num_envs,
+        *action_space.shape)``, numbers (bool, int or float); nothing is broadcast. NaN or
+        inf is refused, as the env refuses it (``ValueError`` naming the worlds)."""
+        arr = np.asarray(actions)
+        want = (self.num_envs, *self.action_space.shape)
+        if arr.dtype.kind not in "biuf":
+            raise TypeError(
+                f"step_async() argument actions must be a numeric array of shape {want}, "
+                f"got dtype {arr.dtype}"
+            )
+        if arr.shape != want:
+            raise ValueError(
+                f"step_async() argument actions must have shape {want} (num_envs x the "
+                f"learner's action size), got shape {arr.shape}"
+            )
+        arr = arr.astype(np.float32)  # as SingleAgentEnv converts its action
+        bad = ~np.isfinite(arr).reshape(self.num_envs, -1).all(axis=1)
+        if bad.any():
+            raise ValueError(
+                f"step_async() argument actions (learner {self.learner!r}) contains NaN or inf "
+                f"(as float32) in world(s) {np.flatnonzero(bad).tolist()}"
+            )
+        self._actions = arr
 
     def step_wait(self):
         if self._actions is None or not self._raw:

@@ -34,6 +34,14 @@ observation and reset infos in its rows. The ended episode's last observation an
 in ``infos[agent]["final_obs"]`` (N, obs_dim) and ``infos[agent]["final_info"]`` (a dict of
 (N, ...) arrays), valid where ``infos[agent]["_final_obs"]`` / ``["_final_info"]`` (N,) are
 True; these keys are present only on steps where some world ended.
+
+Errors: bad arguments raise before any world changes (``ValueError`` / ``KeyError`` /
+``TypeError`` naming them); ``reset_worlds`` and the autoreset check every world's options
+(their type, the scenario's name or type, its arena) before restarting any, so a bad option
+leaves every world as it was (``autoreset_options`` is called for every ended world of the
+step, in world order, before any restarts). An error after worlds have changed (a reset that
+fails part-way, an error inside ``step``) is re-raised with a note, and leaves the env needing
+a ``reset()``: ``needs_reset`` is True and ``step`` / ``reset_worlds`` refuse until then.
 """
 
 from __future__ import annotations
@@ -49,10 +57,11 @@ from gymnasium.vector.utils import batch_space
 
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs.infos import INFO_KEYS
-from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv
+from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv, _resolve_source
 from hetswarm_marl.envs.vector import outcome as out_lib
 from hetswarm_marl.envs.vector.batch import BatchStepper, validate_actions
-from hetswarm_marl.scenarios.spec import check_seed
+from hetswarm_marl.scenarios.generator import GeneratorConfig
+from hetswarm_marl.scenarios.spec import ScenarioSpec, check_seed, short_repr
 
 log = logging.getLogger(__name__)
 
@@ -136,18 +145,21 @@ class HetSwarmVectorEnv:
         current observation and infos."""
         self._check_open()
         if self._needs_reset:
-            raise RuntimeError("reset_worlds() called before reset(); call reset()")
+            raise RuntimeError(
+                "reset_worlds() called before reset() or after a failed step() or "
+                "reset_worlds(); call reset()"
+            )
         idx = np.flatnonzero(world_mask(mask, self.num_envs, "reset_worlds() argument mask"))
         seeds, opts = world_seeds(seed, self.num_envs), world_options(options, self.num_envs)
+        for w in idx.tolist():
+            check_options(self.envs[w], opts[w], f"reset_worlds() argument options (world {w})")
         obs = {a: v.copy() for a, v in self._last_obs.items()}
         infos = {a: {k: v.copy() for k, v in d.items()} for a, d in self._last_infos.items()}
-        for w in idx.tolist():
-            first_obs, first_infos = self._reset_world(w, seeds[w], opts[w])
-            for a in self.possible_agents:
-                obs[a][w] = first_obs[a]
-                for k in INFO_KEYS:
-                    infos[a][k][w] = first_infos[a][k]
-        self._stepper.tables.rebuild_motion()
+        try:
+            self._reset_rows(idx.tolist(), seeds, opts, obs, infos)
+        except BaseException as exc:
+            self._broke(exc, "reset_worlds()")
+            raise
         self._remember(obs, infos)
         return obs, infos
 
@@ -158,20 +170,28 @@ class HetSwarmVectorEnv:
         (for action repeats that end at different steps in different worlds)."""
         self._check_open()
         if self._needs_reset:
-            raise RuntimeError("step() called before reset(); call reset()")
+            raise RuntimeError(
+                "step() called before reset() or after a failed step() or reset_worlds(); "
+                "call reset()"
+            )
         acts = validate_actions(actions, self.possible_agents, self.envs[0], self.num_envs)
-        if active is None:
-            obs, rew, reason, infos = self._stepper.step(acts)
-        else:
-            obs, rew, reason, infos = self._step_some(acts, world_mask(active, self.num_envs))
-        term = (reason != 0) & (reason != out_lib.TIME_LIMIT)
-        trunc = reason == out_lib.TIME_LIMIT
-        rewards = {a: rew[:, i].copy() for i, a in enumerate(self.possible_agents)}
-        terms = {a: term.copy() for a in self.possible_agents}
-        truncs = {a: trunc.copy() for a in self.possible_agents}
-        ended = np.flatnonzero(term | trunc)
-        if ended.size:
-            self._autoreset(ended, obs, infos)
+        mask = None if active is None else world_mask(active, self.num_envs)
+        try:  # the worlds move from here on: a failure leaves them needing a reset
+            if mask is None:
+                obs, rew, reason, infos = self._stepper.step(acts)
+            else:
+                obs, rew, reason, infos = self._step_some(acts, mask)
+            term = (reason != 0) & (reason != out_lib.TIME_LIMIT)
+            trunc = reason == out_lib.TIME_LIMIT
+            rewards = {a: rew[:, i].copy() for i, a in enumerate(self.possible_agents)}
+            terms = {a: term.copy() for a in self.possible_agents}
+            truncs = {a: trunc.copy() for a in self.possible_agents}
+            ended = np.flatnonzero(term | trunc)
+            if ended.size:
+                self._autoreset(ended, obs, infos)
+        except BaseException as exc:
+            self._broke(exc, "step()")
+            raise
         self._remember(obs, infos)
         return obs, rewards, terms, truncs, infos
 
@@ -208,14 +228,33 @@ class HetSwarmVectorEnv:
             infos[a].update(
                 final_obs=final_obs, _final_obs=mask, final_info=final_info, _final_info=mask
             )
-        for w in ended.tolist():
-            options = self.autoreset_options(w) if self.autoreset_options else None
-            first_obs, first_infos = self._reset_world(w, None, options)
+        worlds = ended.tolist()
+        opts: list[dict | None] = [None] * self.num_envs
+        if self.autoreset_options is not None:
+            for w in worlds:  # every ended world's options, checked, before any restarts
+                opts[w] = self.autoreset_options(w)
+                check_options(self.envs[w], opts[w], f"autoreset_options({w})")
+        self._reset_rows(worlds, [None] * self.num_envs, opts, obs, infos)
+
+    def _reset_rows(
+        self, worlds: list[int], seeds: list, opts: list, obs: Obs, infos: Infos
+    ) -> None:
+        """Reset ``worlds`` (``seeds[w]``, ``opts[w]``), writing their first rows into
+        ``obs`` and ``infos``, then rebuild the motion tables."""
+        for w in worlds:
+            first_obs, first_infos = self._reset_world(w, seeds[w], opts[w])
             for a in self.possible_agents:
                 obs[a][w] = first_obs[a]
                 for k in INFO_KEYS:
                     infos[a][k][w] = first_infos[a][k]
         self._stepper.tables.rebuild_motion()
+
+    def _broke(self, exc: BaseException, what: str) -> None:
+        """A ``what`` failed with some worlds changed: the env needs a full ``reset()``
+        (``step`` and ``reset_worlds`` refuse until then), as ``subproc_vector_env``."""
+        self._needs_reset = True
+        if isinstance(exc, Exception):
+            exc.add_note(f"{what} failed part-way: the vector env needs reset() before a step")
 
     def _reset_world(self, w: int, seed: int | None, options: dict | None):
         env = self.envs[w]
@@ -240,7 +279,8 @@ class HetSwarmVectorEnv:
 
     @property
     def needs_reset(self) -> bool:
-        """True before the first ``reset`` (and after ``close``)."""
+        """True before the first ``reset``, after ``close``, and after a ``reset``,
+        ``reset_worlds`` or ``step`` (its autoreset included) that raised part-way."""
         return self._needs_reset
 
     def __getstate__(self) -> dict:
@@ -314,6 +354,30 @@ def world_options(options: Any, n: int) -> list[dict | None]:
             raise ValueError(f"reset() argument options: {len(options)} entries for {n} worlds")
         return list(options)
     return [options] * n
+
+
+def check_options(env: HetSwarmParallelEnv, options: Any, where: str) -> None:
+    """The cheap part of ``env.reset``'s check of ``options``, before any world is touched:
+    None or a dict; its scenario None, a ``ScenarioSpec``, a ``GeneratorConfig``, or a name
+    or file that resolves; an arena that fits the observation spaces. A ``ScenarioSpec``'s
+    own validation (about as costly as the reset) is left to the reset, whose failure leaves
+    the env needing a reset."""
+    if options is None:
+        return
+    if not isinstance(options, dict):
+        raise ValueError(f"{where}: expected a dict or None, got {short_repr(options)}")
+    scenario = options.get("scenario")
+    if scenario is None:
+        return
+    if isinstance(scenario, ScenarioSpec | GeneratorConfig):
+        src = scenario
+    else:
+        src = _resolve_source(scenario, f"{where}['scenario']")
+    if src.arena.diagonal + 1.0 > env._pad_dist + 1e-9:
+        raise ValueError(
+            f"{where}['scenario']: the arena is larger than the one the observation spaces "
+            "were built for; build the env with this scenario instead"
+        )
 
 
 def _stack_infos(rows: list[dict[str, Any]]) -> dict[str, np.ndarray]:

@@ -36,9 +36,10 @@ ascending world order, once per ended world, before the world restarts: a worker
 ended asks the parent for their options and waits for them (one more message, only on such
 steps). So it need not be picklable (``SingleAgentVecEnv`` sets one of its bound methods,
 whose per-world generators stay in the parent), but what it returns is sent to a worker and
-must pickle. It is called at a slightly different moment than in-process (before the ended
-worlds of the step restart rather than between them), which only matters to a callable that
-reads the worlds' state.
+must pickle. In-process it is called for every ended world of the step before any restarts;
+here, for each worker's ended worlds before they restart (the worker's own check of the options
+then runs before it restarts any), which only matters to a callable that reads the worlds'
+state.
 
 Errors: bad arguments raise in the parent, before anything is sent, as in-process (and
 ``TypeError`` naming the argument when something cannot be pickled for a worker). An
