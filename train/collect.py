@@ -16,27 +16,30 @@ steps apart. Episode ``i`` is reset with seed ``--seed + i``; resetting the same
 (``make_view``) with that seed and stepping the recorded actions replays it.
 
 Datasets land under ``--out`` (Minari's ``MINARI_DATASETS_PATH``; default ``runs/datasets``),
-never in ``~/.minari``. An existing dataset id is refused (nothing is overwritten).
+never in ``~/.minari``. An existing dataset id is refused (nothing is overwritten), and so is an
+id outside Minari's grammar, before any episode runs. The dataset is written into a hidden
+staging folder of ``--out`` (``.collect-*``) and moved to its id's folder when complete: a run
+that fails or is stopped leaves no partial dataset under the id.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import os
+import shutil
 import sys
+import tempfile
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from agents.imitation.data import (
-    DATA_FORMAT,
-    INFO_KEY,
-    check_dataset_id,
-    dataset_dir,
-    datasets_root,
-)
+from agents.imitation.data import check_dataset_id, dataset_dir, datasets_root
+from agents.imitation.dataset_files import DATA_FORMAT, INFO_KEY
 from agents.imitation.history import check_history
 from agents.sb3 import expert_digest
 from hetswarm_marl.wrappers import SingleAgentEnv
@@ -51,6 +54,8 @@ CHUNK_EPISODES = 10
 MAX_EPISODE_STEPS = 100_000
 STEP_INFO_SKIP = ("is_success", "team_rewards")
 """View infos not stored per step (present at the end only, or a nested mapping)."""
+STAGING_PREFIX = ".collect-"
+NAMESPACE_FILE = "namespace_metadata.json"
 
 
 def make_view(
@@ -160,24 +165,73 @@ def _write(dataset: Any, buffers: list, args: argparse.Namespace, view: SingleAg
     return dataset
 
 
-def collect(args: argparse.Namespace) -> tuple[Any, list[dict[str, Any]]]:
-    """Roll out and write ``args.episodes`` expert episodes; the dataset and the outcomes."""
-    view, expert = make_view(args.learner, args.suite, args.time_limit)
-    dataset, buffers, outcomes = None, [], []
+@contextlib.contextmanager
+def staged(out: Path, dataset_id: str) -> Iterator[Path]:
+    """A fresh hidden staging root in ``out`` for Minari to write ``dataset_id`` into; when
+    the block succeeds the dataset's folder is moved to ``out / dataset_id`` (``publish``).
+    The staging root is removed either way, and so is ``out`` if this call created it and it
+    is left empty: after a failure nothing is left under the id."""
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out))
+    published = False
     try:
-        with datasets_root(args.out):
-            for i in range(args.episodes):
-                buffer, outcome = expert_episode(view, expert, args.seed + i)
-                buffers.append(buffer)
-                outcomes.append(outcome)
-                log.info("episode %d/%d: %s", i + 1, args.episodes, outcome)
-                if len(buffers) == CHUNK_EPISODES or i == args.episodes - 1:
-                    dataset = _write(dataset, buffers, args, view)
-                    buffers = []
-            dataset.storage.update_episode_metadata(outcomes, range(len(outcomes)))
+        yield stage
+        publish(stage, out, dataset_id)
+        published = True
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+        if created and not published:
+            with contextlib.suppress(OSError):
+                out.rmdir()
+
+
+def publish(stage: Path, out: Path, dataset_id: str) -> None:
+    """Move the dataset written under ``stage`` to ``out`` (one rename, same file system) and
+    give each of its namespaces Minari's namespace file if ``out`` has none yet."""
+    target = dataset_dir(out, dataset_id)
+    if target.exists():
+        raise ValueError(
+            f"dataset {dataset_id!r} appeared under {out} during the collection; this run's "
+            "dataset was discarded (nothing was overwritten)"
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    os.rename(stage / dataset_id, target)
+    parts = dataset_id.split("/")[:-1]
+    for depth in range(1, len(parts) + 1):
+        namespace = Path(*parts[:depth])
+        source, dest = stage / namespace / NAMESPACE_FILE, out / namespace / NAMESPACE_FILE
+        if source.is_file() and not dest.exists():
+            try:
+                shutil.copyfile(source, dest)
+            except OSError as exc:  # the dataset is in place; Minari lists it without one
+                log.warning("could not write %s: %s", dest, exc)
+
+
+def _roll_out(args: argparse.Namespace, view: SingleAgentEnv, expert: Any) -> list[dict]:
+    """Roll out and write the episodes under Minari's current root; their outcomes."""
+    dataset, buffers, outcomes = None, [], []
+    for i in range(args.episodes):
+        buffer, outcome = expert_episode(view, expert, args.seed + i)
+        buffers.append(buffer)
+        outcomes.append(outcome)
+        log.info("episode %d/%d: %s", i + 1, args.episodes, outcome)
+        if len(buffers) == CHUNK_EPISODES or i == args.episodes - 1:
+            dataset = _write(dataset, buffers, args, view)
+            buffers = []
+    dataset.storage.update_episode_metadata(outcomes, range(len(outcomes)))
+    return outcomes
+
+
+def collect(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """Roll out and write ``args.episodes`` expert episodes as the dataset ``args.dataset_id``
+    under ``args.out`` (staged, ``staged``); their outcomes."""
+    view, expert = make_view(args.learner, args.suite, args.time_limit)
+    try:
+        with staged(Path(args.out), args.dataset_id) as stage, datasets_root(stage):
+            return _roll_out(args, view, expert)
     finally:
         view.close()
-    return dataset, outcomes
 
 
 def parser() -> argparse.ArgumentParser:
@@ -231,15 +285,15 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     try:
         check_args(args)
-        dataset, outcomes = collect(args)
+        outcomes = collect(args)
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     wins = sum(o["success"] for o in outcomes)
+    steps = sum(o["steps"] for o in outcomes)
     print(
         f"dataset {args.dataset_id} in {Path(args.out) / args.dataset_id}: "
-        f"{dataset.total_episodes} episodes, {dataset.total_steps} steps, "
-        f"expert success {wins}/{len(outcomes)}"
+        f"{len(outcomes)} episodes, {steps} steps, expert success {wins}/{len(outcomes)}"
     )
     return 0
 

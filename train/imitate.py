@@ -40,6 +40,7 @@ import argparse
 import dataclasses
 import json
 import logging
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -66,12 +67,15 @@ from agents.imitation.history import check_history, stacked_space
 from agents.imitation.trail import LeaderTrail
 from agents.sb3 import CONFIG_NAME, MODEL_NAME, RECURRENT, STATS_NAME
 from train.collect import DEFAULT_ROOT, make_view
-from train.config import LEARNERS, EnvSection, TrainConfig
+from train.config import LEARNERS, SUITES, EnvSection, TrainConfig
 from train.stages import SUMMARY_NAME, Validation, validate_stages
 
 log = logging.getLogger("train.imitate")
 
 ALGOS = ("ppo", "sac", "recurrent_ppo")
+MAX_NET_WIDTH = 4096
+MAX_NET_DEPTH = 16
+MAX_LR = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -168,7 +172,27 @@ def _net_arch(text: str) -> list[int]:
         widths = []
     if not widths or any(w < 1 for w in widths):
         raise ValueError(f"--net-arch must be comma-separated positive widths, got {text!r:.40}")
+    if len(widths) > MAX_NET_DEPTH or max(widths) > MAX_NET_WIDTH:
+        raise ValueError(
+            f"--net-arch must be at most {MAX_NET_DEPTH} layers of at most {MAX_NET_WIDTH} "
+            f"units, got {text!r:.40}"
+        )
     return widths
+
+
+def _lr(value: float) -> float:
+    if not (isinstance(value, float | int) and math.isfinite(value) and 0 < value <= MAX_LR):
+        raise ValueError(f"--lr must be a finite number in (0, {MAX_LR:g}], got {value!r:.40}")
+    return float(value)
+
+
+def _dataset_field(value: str, valid: tuple[str, ...], field: str, dataset: str) -> str:
+    """A value recorded by the dataset (its ``hetswarm`` metadata), checked against ``valid``."""
+    if value not in valid:
+        raise ValueError(
+            f"dataset {dataset!r}: hetswarm.{field} is {value!r:.40}; valid: {list(valid)}"
+        )
+    return value
 
 
 def resolve_plan(args: argparse.Namespace) -> Plan:
@@ -177,6 +201,7 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ValueError(f"--out {out} already exists; choose a new folder (nothing overwritten)")
     info = dataset_info(open_dataset(args.dataset, args.data_root))
+    _dataset_field(info["learner"], LEARNERS, "learner", args.dataset)
     learner = args.learner or info["learner"]
     if learner != info["learner"]:
         raise ValueError(
@@ -188,8 +213,10 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
     repeat = check_history(args.action_repeat, "--action-repeat")
     if args.leader_trail and not learner.startswith("rover"):
         raise ValueError(f"--leader-trail is for a rover learner, not {learner}")
+    suite = args.suite or _dataset_field(info["suite"], SUITES, "suite", args.dataset)
+    net_arch = _net_arch(args.net_arch)
     bc = BCConfig(
-        args.epochs, args.batch_size, args.lr, args.loss, seed=args.seed, seq_len=args.seq_len
+        args.epochs, args.batch_size, _lr(args.lr), args.loss, seed=args.seed, seq_len=args.seq_len
     )
     time_limit = info.get("time_limit_s") if args.time_limit is None else args.time_limit
     return Plan(
@@ -198,13 +225,13 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
         out=out,
         algo=args.algo,
         learner=learner,
-        suite=args.suite or info["suite"],
+        suite=suite,
         time_limit_s=time_limit,
         history=history,
         history_stride=stride,
         action_repeat=repeat,
         leader_trail=args.leader_trail,
-        net_arch=_net_arch(args.net_arch),
+        net_arch=net_arch,
         lstm_hidden=check_history(args.lstm_hidden, "--lstm-hidden"),
         seed=args.seed,
         bc=bc,
@@ -299,6 +326,7 @@ def imitate(plan: Plan) -> list[dict[str, Any]]:
             plan.history_stride,
             sequences=plan.algo == RECURRENT,
             trail_layout=layout if plan.leader_trail else None,
+            spaces=(view.observation_space, view.action_space),
         )
         frame_space = (
             view.observation_space if trail is None else trail.space(view.observation_space)
@@ -363,6 +391,13 @@ def main(argv: list[str] | None = None) -> int:
         records = imitate(plan)
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError as exc:
+        print(
+            f"error: out of memory ({type(exc).__name__}: {str(exc):.200}); try a shorter "
+            "--history, a smaller --net-arch or --batch-size, or fewer demonstrations",
+            file=sys.stderr,
+        )
         return 2
     last = records[-1]
     print(f"model folder: {plan.out} ({len(records)} stages; last: {last['stage']})")

@@ -18,6 +18,13 @@ learner's action repeat times its ``history_stride``, in env steps) are the load
 
 Minari finds datasets under ``MINARI_DATASETS_PATH`` (else ``~/.minari``); ``datasets_root``
 points it at a project folder for the duration of a block.
+
+A dataset may be downloaded, so it is untrusted input: ``open_dataset`` checks its files first
+(``agents.imitation.dataset_files``: plain size-capped JSON metadata, Box spaces, no env spec
+whose entry point Minari would import, the episode file's structure from shapes alone) and
+builds the Minari storage from the checked spaces. ``load_demonstrations`` also refuses
+non-finite values, spaces that are not the learner's and stacks above ``MAX_DEMO_BYTES``.
+Every refusal is a ValueError naming the dataset, the file and the field.
 """
 
 from __future__ import annotations
@@ -30,25 +37,44 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
+from agents.imitation.dataset_files import (
+    INFO_KEY,
+    MAIN_DATA_NAME,
+    METADATA_NAME,
+    box_space,
+    check_episodes,
+    check_info,
+    check_metadata,
+    read_metadata,
+)
 from agents.imitation.history import check_history, stack_episode
-from agents.imitation.trail import trail_episode
+from agents.imitation.trail import trail_episode, trail_size
 from hetswarm_marl.envs.layout import ObsLayout
 
-INFO_KEY = "hetswarm"
-"""The dataset metadata key holding ``dataset_info``."""
-DATA_FORMAT = 1
-DATASET_ID_RE = re.compile(r"^[A-Za-z0-9_.]+(?:-[A-Za-z0-9_.]+)*(?:/[A-Za-z0-9_.-]+)+-v\d+$")
+DATASET_ID_RE = re.compile(
+    r"(?P<namespace>[-_\w][-_\w/]*[-_\w]+)/(?P<dataset>[-_\w]+?)-v(?P<version>\d+)", re.ASCII
+)
+"""Minari 0.5.4's id grammar (``minari.dataset.minari_dataset.DATASET_ID_RE``: namespace of 2+
+characters, ``/``, name, ``-v<N>``) with the namespace and version required and ASCII only: no
+``.``, so no ``..`` and no absolute path; matched whole (``fullmatch``)."""
+MAX_ID_LENGTH = 200
 ROOT_ENV = "MINARI_DATASETS_PATH"
+MAX_DEMO_BYTES = 2 << 30
+"""Upper bound of the stacked observations ``load_demonstrations`` builds."""
 
 
 def check_dataset_id(dataset_id: Any) -> str:
     """``dataset_id`` if it has Minari's ``namespace/name-v<N>`` form, else ValueError."""
-    if not isinstance(dataset_id, str) or not DATASET_ID_RE.match(dataset_id):
+    ok = isinstance(dataset_id, str) and len(dataset_id) <= MAX_ID_LENGTH
+    if not ok or not DATASET_ID_RE.fullmatch(dataset_id) or "//" in dataset_id:
         raise ValueError(
             f"dataset id {dataset_id!r:.60} is not of the form namespace/name-v<N> "
-            "(e.g. hetswarm/rover-smoke-v0)"
+            "(e.g. hetswarm/rover-smoke-v0; Minari's grammar: letters, digits, '_' and '-', "
+            "a namespace of 2+ characters, no '.', at most "
+            f"{MAX_ID_LENGTH} characters)"
         )
     return dataset_id
 
@@ -73,29 +99,41 @@ def dataset_dir(root: str | Path, dataset_id: str) -> Path:
     return Path(root) / check_dataset_id(dataset_id)
 
 
+# --- untrusted metadata: plain, size-capped JSON, checked before Minari sees it -------------
+
+
 def open_dataset(dataset_id: str, root: str | Path) -> Any:
-    """The Minari dataset ``dataset_id`` under ``root`` (``minari.load_dataset``); ValueError
-    if it is missing or was not written by ``train.collect``."""
-    import minari
+    """The Minari dataset ``dataset_id`` under ``root``; ValueError if it is missing, was not
+    written by ``train.collect`` or is malformed. A downloaded dataset is untrusted: its
+    ``metadata.json`` and the structure of its episode file are checked first (``read_metadata``,
+    ``check_metadata``, ``box_space``, ``check_info``, ``check_episodes``), and the Minari
+    storage is built from the checked spaces, so no ``gym.make`` of anything in the files ever
+    runs."""
+    from minari import MinariDataset
+    from minari.dataset._storages import get_minari_storage  # minari is pinned (0.5.4)
 
     where = dataset_dir(root, dataset_id)
     if not (where / "data").is_dir():
         raise ValueError(f"no Minari dataset {dataset_id!r} under {Path(root)} (looked in {where})")
-    with datasets_root(root):
-        dataset = minari.load_dataset(dataset_id)
-    dataset_info(dataset)
-    return dataset
+    data = where / "data"
+    meta = read_metadata(data, dataset_id)
+    label = f"dataset {dataset_id!r}: {data / METADATA_NAME}"
+    check_metadata(meta, label)
+    check_info(meta.get(INFO_KEY), label)
+    obs_space = box_space(meta, "observation_space", label)
+    act_space = box_space(meta, "action_space", label)
+    n, m = obs_space.shape[0], act_space.shape[0]
+    check_episodes(data / MAIN_DATA_NAME, dataset_id, meta, n, m)
+    storage = get_minari_storage("hdf5")(data, obs_space, act_space, jpeg_encoding=False)
+    return MinariDataset(storage)
 
 
 def dataset_info(dataset: Any) -> dict[str, Any]:
-    """The ``hetswarm`` metadata of a dataset (see the module docstring); ValueError if absent."""
-    info = dataset.storage.metadata.get(INFO_KEY)
-    if not isinstance(info, dict) or info.get("format") != DATA_FORMAT:
-        raise ValueError(
-            f"dataset {dataset.id!r} has no {INFO_KEY!r} metadata of format {DATA_FORMAT}: "
-            "not written by python -m train.collect"
-        )
-    return info
+    """The ``hetswarm`` metadata of a dataset (see the module docstring), its required keys
+    checked (``check_info``); ValueError if absent or malformed."""
+    data = Path(dataset.storage.data_path)
+    meta = read_metadata(data, dataset.id)
+    return check_info(meta.get(INFO_KEY), f"dataset {dataset.id!r}: {data / METADATA_NAME}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -182,6 +220,48 @@ def episode_pairs(
     return Demonstrations(stacked[order], actions[order], starts)
 
 
+def check_spaces(dataset: Any, name: str, spaces: tuple[gym.spaces.Box, gym.spaces.Box]) -> None:
+    """ValueError naming the dataset and the space unless its observation and action widths
+    are those of the learner's view (``spaces``: its observation and action spaces)."""
+    for key, want, got in zip(
+        ("observation_space", "action_space"),
+        spaces,
+        (dataset.observation_space, dataset.action_space),
+        strict=True,
+    ):
+        if tuple(want.shape) != tuple(got.shape):
+            raise ValueError(
+                f"dataset {name!r}: {key} has shape {tuple(got.shape)} but the learner's view "
+                f"has {tuple(want.shape)} (hetswarm.learner: a dataset of another agent?)"
+            )
+
+
+def check_finite(episode: Any, name: str) -> None:
+    """ValueError naming the dataset, episode, field and first row unless the episode's
+    observations and actions are all finite."""
+    for key in ("observations", "actions"):
+        values = np.asarray(getattr(episode, key))
+        bad = ~np.isfinite(values)
+        if bad.any():
+            row = int(np.argwhere(bad)[0][0])
+            raise ValueError(
+                f"dataset {name!r}: episode {episode.id} {key} row {row} is not finite (NaN or inf)"
+            )
+
+
+def check_memory(name: str, steps: int, history: int, width: int) -> None:
+    """ValueError naming the history if the stacked observations of ``steps`` pairs of
+    ``history`` frames of ``width`` values would exceed ``MAX_DEMO_BYTES``."""
+    need = steps * history * width * np.dtype(np.float32).itemsize
+    if need > MAX_DEMO_BYTES:
+        raise ValueError(
+            f"dataset {name!r}: {steps} steps x history {history} x {width} values x 4 bytes "
+            f"= {need / 2**30:.2f} GiB of stacked observations, above the "
+            f"{MAX_DEMO_BYTES / 2**30:.3g} GiB limit: choose a shorter history (--history; "
+            f"the dataset suggests {INFO_KEY}.history)"
+        )
+
+
 def load_demonstrations(
     dataset_id: str,
     root: str | Path,
@@ -190,6 +270,7 @@ def load_demonstrations(
     history_stride: int = 1,
     sequences: bool = False,
     trail_layout: ObsLayout | None = None,
+    spaces: tuple[gym.spaces.Box, gym.spaces.Box] | None = None,
 ) -> tuple[Demonstrations, dict[str, Any]]:
     """Every step of every episode of a ``train.collect`` dataset as pairs whose observations
     stack ``history`` frames ``stride * history_stride`` env steps apart, and the dataset's
@@ -197,14 +278,22 @@ def load_demonstrations(
     ``history_stride``: decisions between the frames (``agents.imitation.history``).
     ``sequences``: as sequences of decisions (``episode_pairs`` with ``repeat = stride``), for
     a recurrent learner. ``trail_layout``: the learner's observation layout, to append its
-    leader's path (``episode_pairs``)."""
+    leader's path (``episode_pairs``). ``spaces``: the learner's view's (observation, action)
+    spaces, which the dataset's must match. ValueError naming the dataset and the field for a
+    malformed dataset (``open_dataset``, ``check_finite``) or stacks above
+    ``MAX_DEMO_BYTES``."""
     history, stride = check_history(history), check_history(stride, "stride")
     steps = stride * check_history(history_stride, "history_stride")
     dataset = open_dataset(dataset_id, root)
+    if spaces is not None:
+        check_spaces(dataset, dataset_id, spaces)
+    width = dataset.observation_space.shape[0] + (trail_size() if trail_layout else 0)
+    check_memory(dataset_id, dataset.total_steps, history, width)
     repeat = stride if sequences else None
-    parts = [
-        episode_pairs(ep, history, steps, repeat, trail_layout) for ep in dataset.iterate_episodes()
-    ]
+    parts = []
+    for ep in dataset.iterate_episodes():
+        check_finite(ep, dataset_id)
+        parts.append(episode_pairs(ep, history, steps, repeat, trail_layout))
     if not parts:
         raise ValueError(f"dataset {dataset_id!r} has no episodes")
     return Demonstrations.joined(parts), dataset_info(dataset)

@@ -5,8 +5,10 @@ from __future__ import annotations
 import minari
 import numpy as np
 import pytest
+from minari.dataset.minari_dataset import parse_dataset_id
 
-from agents.imitation.data import load_demonstrations
+import train.collect
+from agents.imitation.data import check_dataset_id, load_demonstrations
 from train.collect import main, make_view
 from train.envs import SuiteSampler
 
@@ -116,16 +118,61 @@ def test_an_existing_dataset_is_not_overwritten(collected, capsys):
     [
         (["--dataset-id", "no-namespace-v0"], "namespace/name-v<N>"),
         (["--dataset-id", "ns/name"], "namespace/name-v<N>"),
+        (["--dataset-id", "hetswarm/rover-1.5-v0"], "namespace/name-v<N>"),  # Minari: no '.'
+        (["--dataset-id", "t/x-v0"], "namespace/name-v<N>"),  # Minari: namespace of 2+
+        (["--dataset-id", "../../escape-v0"], "namespace/name-v<N>"),
+        (["--dataset-id", "/tmp/abs/x-v0"], "namespace/name-v<N>"),
         (["--dataset-id", "ns/x-v0", "--history", "0"], "--history"),
         (["--dataset-id", "ns/x-v0", "--history-stride", "0"], "--history-stride"),
         (["--dataset-id", "ns/x-v0", "--episodes", "0"], "--episodes"),
     ],
 )
-def test_bad_arguments_are_refused_before_collecting(tmp_path, capsys, extra, message):
-    argv = ["--learner", "rover_0", "--suite", "smoke", "--out", str(tmp_path / "d")] + extra
+def test_bad_arguments_are_refused_before_collecting(tmp_path, capsys, monkeypatch, extra, message):
+    def no_episodes(*args, **kwargs):
+        raise AssertionError("an episode was collected")
+
+    monkeypatch.setattr(train.collect, "expert_episode", no_episodes)
+    out = tmp_path / "d" / "a" / "b"
+    argv = ["--learner", "rover_0", "--suite", "smoke", "--out", str(out)] + extra
     assert main(argv) == 2
     assert message in capsys.readouterr().err
-    assert not (tmp_path / "d").exists()
+    assert list(tmp_path.iterdir()) == []  # nothing under --out, nothing escaped it
+
+
+@pytest.mark.parametrize(
+    "dataset_id", ["hetswarm/rover-smoke-v0", "ab/cd/x_y-v12", "hetswarm/rover-pd-v4"]
+)
+def test_accepted_ids_are_minari_ids(dataset_id):
+    assert check_dataset_id(dataset_id) == dataset_id
+    assert parse_dataset_id(dataset_id)[2] == int(dataset_id.rsplit("-v", 1)[1])
+
+
+@pytest.mark.parametrize("dataset_id", ["ns//x-v0", "ns/x-v0\n", "ns/x-v", "ns/x.y-v0", 7])
+def test_ids_outside_minaris_grammar_are_refused(dataset_id):
+    with pytest.raises(ValueError, match="namespace/name-v<N>"):
+        check_dataset_id(dataset_id)
+
+
+def test_a_failed_write_leaves_no_stub_and_keeps_other_datasets(collected, monkeypatch, capsys):
+    """A dataset whose writing fails after the episodes ran leaves nothing under its id (a
+    rerun is not refused as 'already exists'), and the datasets already there are untouched."""
+    root, dataset_id, _ = collected
+    before = {p: p.read_bytes() for p in root.rglob("*") if p.is_file()}
+
+    def disk_full(*args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(train.collect, "dataset_record", disk_full)
+    argv = ["--learner", "rover_0", "--suite", "smoke", "--episodes", "1", "--time-limit", "1"]
+    argv += ["--dataset-id", "test/failed-v0", "--out", str(root)]
+    assert main(argv) == 2
+    assert "No space left on device" in capsys.readouterr().err
+    assert not (root / "test" / "failed-v0").exists()
+    assert {p: p.read_bytes() for p in root.rglob("*") if p.is_file()} == before
+    assert sorted(p.name for p in root.iterdir()) == ["test"]  # no staging folder left
+    monkeypatch.undo()
+    assert main(argv) == 0
+    assert load_demonstrations("test/failed-v0", root, history=1)[1]["episodes"] == 1
 
 
 def test_a_missing_dataset_is_a_clear_error(tmp_path):
