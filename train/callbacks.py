@@ -44,22 +44,24 @@ def learned_policy(cfg: TrainConfig, model: Any, stats: Any, env: Any) -> Any:
 
 def save_model(model: Any, model_path: Path, stats: Any, stats_path: Path) -> None:
     """``model_path`` (SB3 zip) and, with a ``VecNormalize``, its statistics twice:
-    ``stats_path`` (.npz, what ``load_policy`` reads) and the same name in ``.pkl`` (SB3's
+    ``stats_path`` (.npz, what ``load_policy`` reads; only if it normalises observations, as
+    without that there are no observation statistics) and the same name in ``.pkl`` (SB3's
     pickle, read by ``--resume`` and SB3's own tools)."""
     model.save(model_path)
     if stats is not None:
         stats.save(str(stats_path.with_suffix(".pkl")))
-        save_stats(stats, stats_path)
+        if stats.norm_obs:
+            save_stats(stats, stats_path)
 
 
 class Checkpoints(CheckpointCallback):
     """SB3's checkpoints (model, replay buffer, pickled ``VecNormalize`` for ``--resume``) plus
-    ``ckpt_vecnormalize_<n>_steps.npz`` beside each."""
+    ``ckpt_vecnormalize_<n>_steps.npz`` beside each (when observations are normalised)."""
 
     def _on_step(self) -> bool:
         go_on = super()._on_step()
         stats = self.model.get_vec_normalize_env()
-        if self.n_calls % self.save_freq == 0 and stats is not None:
+        if self.n_calls % self.save_freq == 0 and stats is not None and stats.norm_obs:
             save_stats(stats, Path(self._checkpoint_path("vecnormalize_", extension="npz")))
         return go_on
 

@@ -80,16 +80,22 @@ class Schedule:
 
     def __post_init__(self) -> None:
         for name in ("episodes", "episodes_per_round", "rounds", "seed"):
-            value = getattr(self, name)
+            value, flag = getattr(self, name), schedule_flag(name)
             low = 1 if name == "episodes" else 0
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"--{name.replace('_', '-')} must be an integer >= {low}")
+                raise ValueError(f"{flag} must be an integer >= {low}, got {value!r:.40}")
             if value > 1_000_000_000 or (name != "seed" and value > 999):
-                raise ValueError(f"--{name.replace('_', '-')} {value} is too large")
+                raise ValueError(f"{flag} {value} is too large")
         for name in ("beta", "beta_decay"):
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
-                raise ValueError(f"--{name.replace('_', '-')} must be in [0, 1], got {value}")
+                raise ValueError(f"{schedule_flag(name)} must be in [0, 1], got {value}")
+
+
+def schedule_flag(field: str) -> str:
+    """The command-line flag of the ``Schedule`` field ``field`` (``seed``: ``--dagger-seed``,
+    as ``--seed`` would read as the config's training seed)."""
+    return "--dagger-seed" if field == "seed" else f"--{field.replace('_', '-')}"
 
 
 TEACHERS = {"drone_0": "expert+check", "rover_0": "oracle-rover"}

@@ -39,7 +39,10 @@ class RunPlan:
 
 
 def plan_run(cfg: TrainConfig, resume: bool) -> RunPlan:
-    """Decide fresh start or resume; never touches an existing run without ``resume``."""
+    """Decide fresh start or resume; never touches an existing run without ``resume``. A
+    resumed run without a checkpoint starts from step 0 only if nothing but its
+    ``config.yaml`` is there; one that holds anything a fresh start would overwrite
+    (``model.zip``, ``best/``, ``eval.csv``, ``logs/``) is refused."""
     out = Path(cfg.out)
     cfg_file = out / CONFIG_NAME
     if out.exists() and not out.is_dir():
@@ -64,7 +67,34 @@ def plan_run(cfg: TrainConfig, resume: bool) -> RunPlan:
             f"cannot resume {out}: the config differs from the stored one in "
             f"{diff}; resume with the same settings (only --steps may change)"
         )
-    return RunPlan(out, cfg, latest_checkpoint(out))
+    checkpoint = latest_checkpoint(out)
+    if checkpoint is None:
+        written = run_outputs(out)
+        if written:
+            hint = (
+                f"delete {out / 'logs'} to start it again from step 0"
+                if written == ["logs/"]  # stopped before its first checkpoint
+                else "restore the checkpoints"
+            )
+            raise RunDirError(
+                f"cannot resume {out}: no checkpoint to resume in {out / 'checkpoints'}; "
+                f"starting again from step 0 would overwrite what the run already wrote "
+                f"({', '.join(written)}). Nothing was changed: {hint}, or train a new run "
+                "with another --out"
+            )
+    return RunPlan(out, cfg, checkpoint)
+
+
+def run_outputs(out: Path) -> list[str]:
+    """The entries of ``out`` besides its ``config.yaml`` that hold a file (what a run wrote:
+    model, statistics, ``best/``, ``eval.csv``, logs); empty directories do not count."""
+    found = []
+    for entry in sorted(out.iterdir()):
+        if entry.name == CONFIG_NAME:
+            continue
+        if not entry.is_dir() or any(not p.is_dir() for p in entry.rglob("*")):
+            found.append(entry.name + ("/" if entry.is_dir() else ""))
+    return found
 
 
 def write_config(out: Path, cfg: TrainConfig, record: dict) -> None:

@@ -7,6 +7,7 @@ import platform
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from agents.sb3 import (
@@ -16,7 +17,9 @@ from agents.sb3 import (
     algo_class,
     expert_digest,
     policy_alias,
+    read_stats,
     stats_for,
+    stats_path,
 )
 from train.callbacks import Checkpoints, CriticWarmup, HeldOutEval, WallClockLimit, save_model
 from train.config import TrainConfig
@@ -97,6 +100,92 @@ def build_model(plan: RunPlan, venv: Any) -> Any:
     return model
 
 
+def resumed_vec_env(cfg: TrainConfig, checkpoint: Path) -> Any:
+    """The training stack of a resumed run with the checkpoint's normalisation statistics:
+    SB3's pickle (``ckpt_vecnormalize_<n>_steps.pkl``) as saved, else the pickle-free
+    ``.npz`` beside it restored into a fresh ``VecNormalize``. With neither, a run that
+    normalises observations or rewards is refused (fresh statistics would silently change what
+    the resumed policy sees); ValueError naming the file if the ``.npz`` is unusable."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    pkl, npz = stats_for(checkpoint, ".pkl"), stats_for(checkpoint, ".npz")
+    if pkl is not None:
+        try:
+            return make_vec_env(cfg, str(pkl))
+        except Exception as exc:  # unpickling errors of every kind
+            if npz is None:
+                raise ValueError(
+                    f"cannot resume from {checkpoint}: cannot read its normalisation "
+                    f"statistics {pkl}: {exc!r:.200}"
+                ) from exc
+            log.warning("cannot read %s (%r); using %s instead", pkl, exc, npz.name)
+    if npz is None:
+        if cfg.normalize.obs or cfg.normalize.reward:
+            raise ValueError(
+                f"cannot resume from {checkpoint}: its normalisation statistics are missing "
+                f"(neither {stats_path(checkpoint, '.pkl').name} nor "
+                f"{stats_path(checkpoint, '.npz').name} in {checkpoint.parent}), and this run "
+                "normalises (normalize.obs / normalize.reward); nothing was changed"
+            )
+        log.info("%s has no statistics file; the run normalises nothing", checkpoint.name)
+        return make_vec_env(cfg)
+    saved = read_resume_stats(npz, cfg)
+    venv = make_vec_env(cfg)
+    assert isinstance(venv, VecNormalize)
+    want = venv.observation_space.shape
+    if saved["obs_mean"].shape != want:
+        venv.close()
+        raise ValueError(
+            f"{npz}: obs_mean has shape {saved['obs_mean'].shape}, the run's observations "
+            f"{want}; these are not this run's statistics"
+        )
+    pairs = [(venv.ret_rms, "ret")] + ([(venv.obs_rms, "obs")] if venv.norm_obs else [])
+    for rms, key in pairs:
+        rms.mean = saved[f"{key}_mean"].copy()
+        rms.var = saved[f"{key}_var"].copy()
+        rms.count = float(saved[f"{key}_count"])
+    log.info("normalisation statistics of %s restored from %s", checkpoint.name, npz.name)
+    return venv
+
+
+def read_resume_stats(path: Path, cfg: TrainConfig) -> dict[str, np.ndarray]:
+    """The running statistics in a ``.npz`` written by ``agents.sb3.save_stats``, checked
+    (``read_stats``, then the count and return fields a resume needs, and the settings against
+    the run's ``normalize`` section); ValueError naming the file and the field."""
+    obs = read_stats(path)  # names the file and field of anything malformed
+    with np.load(path, allow_pickle=False) as z:
+        raw = {k: z[k] for k in ("ret_mean", "ret_var", "ret_count", "norm_reward") if k in z}
+    if obs.count is None:
+        raise ValueError(f"{path}: obs_count is missing, so the statistics cannot be resumed")
+    for key in ("ret_mean", "ret_var", "ret_count", "norm_reward"):
+        value = raw.get(key)
+        if value is None or value.shape != () or value.dtype.kind not in "biuf":
+            raise ValueError(f"{path}: {key} must be one number, got {value!r:.40}")
+    if not (np.isfinite(raw["ret_mean"]) and np.isfinite(raw["ret_var"])):
+        raise ValueError(f"{path}: ret_mean and ret_var must be finite")
+    if raw["ret_var"] < 0 or not (np.isfinite(raw["ret_count"]) and raw["ret_count"] > 0):
+        raise ValueError(f"{path}: ret_var must be >= 0 and ret_count finite and > 0")
+    n = cfg.normalize
+    for key, got, want in (
+        ("norm_obs", obs.norm_obs, n.obs),
+        ("norm_reward", bool(raw["norm_reward"]), n.reward),
+        ("clip_obs", obs.clip_obs, float(n.clip_obs)),
+    ):
+        if got != want:
+            raise ValueError(
+                f"{path}: {key} is {got}, the run's config says {want}; these are not this "
+                "run's statistics"
+            )
+    return {
+        "obs_mean": obs.mean,
+        "obs_var": obs.var,
+        "obs_count": np.float64(obs.count),
+        "ret_mean": np.asarray(raw["ret_mean"], np.float64),
+        "ret_var": np.asarray(raw["ret_var"], np.float64),
+        "ret_count": np.float64(raw["ret_count"]),
+    }
+
+
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
     """Run (or resume) training as configured; returns the run directory."""
     from stable_baselines3.common.callbacks import CallbackList
@@ -105,8 +194,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     torch.set_num_threads(cfg.torch_threads)
     plan = plan_run(cfg, resume)
     out = plan.out
-    stats = stats_for(plan.checkpoint, ".pkl") if plan.checkpoint is not None else None
-    venv = make_vec_env(cfg, str(stats) if stats else None)
+    venv = make_vec_env(cfg) if plan.checkpoint is None else resumed_vec_env(cfg, plan.checkpoint)
     model = build_model(plan, venv)
     if plan.checkpoint is None:  # only once the model is built: a failed start leaves no run
         write_config(out, cfg, record())

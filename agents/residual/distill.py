@@ -153,10 +153,18 @@ class FitConfig:
                 raise ValueError(
                     f"distill.{name} must be an integer in [1, {top}], got {value!r:.40}"
                 )
-        for name in ("learning_rate", "correction_weight"):
+        # float32 training: beyond these bounds the steps or weights overflow (NaN losses)
+        bounds = {
+            "learning_rate": ("(0, 1]", lambda v: 0 < v <= 1),
+            "correction_weight": ("[1e-06, 1e+06]", lambda v: 1e-6 <= v <= 1e6),
+        }
+        for name, (span, within) in bounds.items():
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(f"distill.{name} must be a positive number, got {value!r:.40}")
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if not (number and math.isfinite(value) and within(value)):
+                raise ValueError(
+                    f"distill.{name} must be a finite number in {span}, got {value!r:.40}"
+                )
 
 
 def fit(policy: Any, views: np.ndarray, labels: np.ndarray, cfg: FitConfig, seed: int) -> float:

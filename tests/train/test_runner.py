@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
 import torch
@@ -114,6 +116,95 @@ def test_a_run_stopped_abruptly_is_finished_on_resume(tmp_path):
     (out / "model.zip").unlink()  # as if killed after its last checkpoint
     train(tiny(tmp_path / "k", steps=64), resume=True)
     assert algo_class("ppo").load(str(out / "model.zip")).num_timesteps == 64
+
+
+def _files(run):
+    """Every file of a run directory and its bytes."""
+    return {str(f.relative_to(run)): f.read_bytes() for f in sorted(run.rglob("*")) if f.is_file()}
+
+
+def test_resume_without_checkpoints_is_refused_and_the_run_is_kept(tmp_path, capsys):
+    """A finished run whose checkpoints/ was deleted: --resume would start again from step 0
+    and overwrite model.zip, best/ and add a second run's rows to eval.csv; it is refused and
+    nothing is touched."""
+    out = train(tiny(tmp_path / "r", steps=64))
+    shutil.rmtree(out / "checkpoints")
+    before = _files(out)
+    assert main(["--out", str(out), "--resume", "--steps", "128"]) == 2
+    err = capsys.readouterr().err
+    assert f"no checkpoint to resume in {out / 'checkpoints'}" in err
+    assert "model.zip" in err and "eval.csv" in err and "nothing was changed" in err.lower()
+    assert _files(out) == before
+    assert not (out / "checkpoints").exists()
+
+
+def test_resume_without_checkpoint_starts_only_where_nothing_was_written(tmp_path):
+    """Without a checkpoint, a run directory holding only its config starts from step 0 (nothing
+    to lose); logs of a start stopped before its first checkpoint are not overwritten."""
+    from train.rundir import plan_run, write_config
+
+    cfg = tiny(tmp_path / "r")
+    write_config(tmp_path / "r", cfg, {})
+    (tmp_path / "r" / "checkpoints").mkdir()  # empty: nothing to lose
+    assert plan_run(cfg, resume=True).checkpoint is None
+    (tmp_path / "r" / "logs").mkdir()
+    (tmp_path / "r" / "logs" / "progress.csv").write_text("time/fps\n12\n")
+    with pytest.raises(RunDirError, match=r"no checkpoint to resume .*\(logs/\).*delete .*logs"):
+        plan_run(cfg, resume=True)
+    assert (tmp_path / "r" / "logs" / "progress.csv").read_text() == "time/fps\n12\n"
+
+
+@pytest.mark.parametrize("missing", [".pkl", ".npz"])
+def test_resume_keeps_the_statistics_when_one_of_their_files_is_missing(tmp_path, missing):
+    """Either statistics file restores the checkpoint's normalisation: the resumed run ends
+    with the same statistics and weights as one resumed with both files."""
+    ref = train(tiny(tmp_path / "ref", steps=64, seed=5))
+    run = train(tiny(tmp_path / "run", steps=64, seed=5))
+    (run / "checkpoints" / f"ckpt_vecnormalize_64_steps{missing}").unlink()
+    train(tiny(ref, steps=128, seed=5), resume=True)
+    train(tiny(run, steps=128, seed=5), resume=True)
+    got, want = _stats(run), _stats(ref)
+    assert want["obs_count"] > 128  # continued from the checkpoint's 64 steps, not reset
+    for k in want:
+        np.testing.assert_array_equal(got[k], want[k], err_msg=k)
+    pr, pw = _params(run / "model.zip"), _params(ref / "model.zip")
+    assert all(torch.equal(pr[k], pw[k]) for k in pw)
+
+
+def test_resume_without_usable_statistics_is_refused_before_anything_is_written(tmp_path):
+    out = train(tiny(tmp_path / "r", steps=64))
+    ckpt = out / "checkpoints"
+    (ckpt / "ckpt_vecnormalize_64_steps.pkl").unlink()
+    (ckpt / "ckpt_vecnormalize_64_steps.npz").write_bytes(b"not a zip")
+    before = _files(out)
+    with pytest.raises(ValueError, match="ckpt_vecnormalize_64_steps.npz"):
+        train(tiny(out, steps=128), resume=True)
+    (ckpt / "ckpt_vecnormalize_64_steps.npz").unlink()
+    del before["checkpoints/ckpt_vecnormalize_64_steps.npz"]
+    with pytest.raises(ValueError, match="normalisation statistics are missing"):
+        train(tiny(out, steps=128), resume=True)
+    assert _files(out) == before
+
+
+@pytest.mark.parametrize("reward", [False, True])
+def test_a_run_without_observation_normalisation_trains_and_resumes(tmp_path, reward):
+    """``normalize.obs: false`` trains (no observation statistics to write) and loads; with
+    its pickled statistics gone it resumes only if it normalises nothing else."""
+    cfg = {"steps": 64, "normalize": {"obs": False, "reward": reward}}
+    out = train(tiny(tmp_path / "r", **cfg))
+    env = hetswarm_marl.parallel_env(scenario="dynamic")
+    obs, _ = env.reset(seed=0)
+    assert env.action_space("drone_0").contains(
+        load_policy(out, env, "drone_0").predict(obs["drone_0"])[0]
+    )
+    env.close()
+    (out / "checkpoints" / "ckpt_vecnormalize_64_steps.pkl").unlink()
+    if reward:
+        with pytest.raises(ValueError, match="normalisation statistics are missing"):
+            train(tiny(out, **(cfg | {"steps": 128})), resume=True)
+        return
+    train(tiny(out, **(cfg | {"steps": 128})), resume=True)
+    assert algo_class("ppo").load(str(out / "model.zip")).num_timesteps == 128
 
 
 ALWAYS_OPEN = {"gate": True, "gate_min_speed": 0.0, "gate_max_distance": 50.0}
