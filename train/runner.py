@@ -186,6 +186,20 @@ def read_resume_stats(path: Path, cfg: TrainConfig) -> dict[str, np.ndarray]:
     }
 
 
+def log_dir(out: Path, steps: int, resumed: bool) -> Path:
+    """Where SB3 logs this session: ``logs/``, or for a resumed run ``logs/resumed-at-<steps>``
+    (``-2``, ``-3``... when that exists), since SB3 rewrites its ``progress.csv`` from the
+    start: an earlier session's log is never replaced."""
+    base = out / "logs"
+    if not resumed:
+        return base
+    path, k = base / f"resumed-at-{steps}", 1
+    while path.exists():
+        k += 1
+        path = base / f"resumed-at-{steps}-{k}"
+    return path
+
+
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
     """Run (or resume) training as configured; returns the run directory."""
     from stable_baselines3.common.callbacks import CallbackList
@@ -199,7 +213,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     if plan.checkpoint is None:  # only once the model is built: a failed start leaves no run
         write_config(out, cfg, record())
     remaining = cfg.steps - model.num_timesteps
-    model.set_logger(configure(str(out / "logs"), ["csv", "tensorboard"]))
+    logs = log_dir(out, model.num_timesteps, resumed=plan.checkpoint is not None)
+    model.set_logger(configure(str(logs), ["csv", "tensorboard"]))
     evaluator = HeldOutEval(cfg, out)
     if remaining <= 0:
         log.info("%s already has %d >= %d steps", out, model.num_timesteps, cfg.steps)

@@ -13,7 +13,7 @@ from agents.sb3 import algo_class, latest_checkpoint, load_policy
 from train.cli import main
 from train.config import TrainConfig, load_yaml, merge
 from train.rundir import RunDirError
-from train.runner import train
+from train.runner import log_dir, train
 
 SAC_TINY = {"learning_starts": 16, "buffer_size": 1000, "batch_size": 16}
 
@@ -302,3 +302,14 @@ def test_training_reward_weights_reach_the_env_and_bad_keys_are_named(tmp_path):
         tiny(tmp_path / "b", env={"reward_weights": {"speed": 1.0}})
     with pytest.raises(ValueError, match="env.reward_weights.goal must be a number"):
         tiny(tmp_path / "c", env={"reward_weights": {"goal": "lots"}})
+
+
+def test_resume_keeps_the_earlier_sessions_log(tmp_path):
+    """SB3 rewrites ``progress.csv`` from the start: a resumed session logs beside it."""
+    out = train(tiny(tmp_path / "r", steps=64))
+    first = (out / "logs" / "progress.csv").read_bytes()
+    train(tiny(tmp_path / "r", steps=128), resume=True)
+    assert (out / "logs" / "progress.csv").read_bytes() == first
+    assert (out / "logs" / "resumed-at-64" / "progress.csv").stat().st_size > 0
+    assert log_dir(out, 64, resumed=True) == out / "logs" / "resumed-at-64-2"
+    assert log_dir(out, 64, resumed=False) == out / "logs"
