@@ -31,6 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from agents.model_stats import read_stats, save_stats  # noqa: E402
 from agents.sb3 import (  # noqa: E402
     CONFIG_NAME,
     MODEL_NAME,
@@ -42,8 +43,6 @@ from agents.sb3 import (  # noqa: E402
     learner_spaces,
     load_pickled_stats,
     read_config,
-    read_stats,
-    save_stats,
     threat_view,
 )
 

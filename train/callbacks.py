@@ -14,7 +14,8 @@ from typing import Any
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
-from agents.sb3 import CONFIG_NAME, MODEL_NAME, STATS_NAME, policy_from_config, save_stats
+from agents.model_stats import save_stats
+from agents.sb3 import CONFIG_NAME, MODEL_NAME, STATS_NAME, policy_from_config
 from train.config import TrainConfig
 from train.curve import write_run_curve
 from train.envs import make_parallel_env

@@ -149,7 +149,7 @@ def resumed_vec_env(cfg: TrainConfig, checkpoint: Path) -> Any:
 
 
 def read_resume_stats(path: Path, cfg: TrainConfig) -> dict[str, np.ndarray]:
-    """The running statistics in a ``.npz`` written by ``agents.sb3.save_stats``, checked
+    """The running statistics in a ``.npz`` written by ``agents.model_stats.save_stats``, checked
     (``read_stats``, then the count and return fields a resume needs, and the settings against
     the run's ``normalize`` section); ValueError naming the file and the field."""
     obs = read_stats(path)  # names the file and field of anything malformed

@@ -28,7 +28,8 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from agents.sb3 import ObsStats, algo_class, is_recurrent, policy_alias, save_stats
+from agents.model_stats import ObsStats, save_stats
+from agents.sb3 import algo_class, is_recurrent, policy_alias
 
 log = logging.getLogger(__name__)
 

@@ -8,8 +8,9 @@ The folder must be a ``replace`` model of the same algorithm, learner, action re
 observation history (frames and their stride; the stride is not compared for a single frame)
 and leader trail (``env.leader_trail``), with the same layer widths; any difference is a
 ``ValueError`` naming it. So is a malformed field of the folder's ``config.yaml`` or
-``vecnormalize.npz`` (``agents.sb3.read_stats``; ``obs_count`` must be there, finite, > 0 and
-small enough for ``VecNormalize`` to go on updating the statistics), before training starts.
+``vecnormalize.npz`` (``agents.model_stats.read_stats``; ``obs_count`` must be there,
+finite, > 0 and small enough for ``VecNormalize`` to go on updating the statistics), before
+training starts.
 """
 
 from __future__ import annotations

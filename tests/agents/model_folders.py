@@ -10,7 +10,8 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
-from agents.sb3 import algo_class, learner_spaces, save_stats
+from agents.model_stats import save_stats
+from agents.sb3 import algo_class, learner_spaces
 
 
 class SpacesOnly(gym.Env):
