@@ -19,9 +19,9 @@ import yaml
 from agents.sb3 import CONFIG_NAME, latest_checkpoint
 from train.config import RECORD_KEYS, TrainConfig, config_differences
 
-RESUMABLE_CHANGES = ("steps", "progress_bar", "max_minutes", "num_workers")
+RESUMABLE_CHANGES = ("steps", "progress_bar", "max_minutes", "num_workers", "out")
 """Settings a resumed run may change (``num_workers`` changes how the worlds are stepped, not
-what they give)."""
+what they give; ``out``: a run folder moved or copied elsewhere resumes where it now is)."""
 
 
 class RunDirError(ValueError):

@@ -313,3 +313,13 @@ def test_resume_keeps_the_earlier_sessions_log(tmp_path):
     assert (out / "logs" / "resumed-at-64" / "progress.csv").stat().st_size > 0
     assert log_dir(out, 64, resumed=True) == out / "logs" / "resumed-at-64-2"
     assert log_dir(out, 64, resumed=False) == out / "logs"
+
+
+def test_a_run_moved_elsewhere_resumes_where_it_now_is(tmp_path):
+    out = train(tiny(tmp_path / "r", steps=64))
+    moved = tmp_path / "elsewhere" / "r"
+    moved.parent.mkdir()
+    out.rename(moved)
+    train(tiny(moved, steps=128), resume=True)
+    assert algo_class("ppo").load(str(moved / "model.zip"), device="cpu").num_timesteps == 128
+    assert latest_checkpoint(moved).name == "ckpt_128_steps.zip" and not out.exists()
