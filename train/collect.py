@@ -39,9 +39,10 @@ from typing import Any
 import numpy as np
 
 from agents.imitation.data import check_dataset_id, dataset_dir, datasets_root
-from agents.imitation.dataset_files import DATA_FORMAT, INFO_KEY
+from agents.imitation.dataset_files import DATA_FORMAT, INFO_KEY, MAX_EPISODES
 from agents.imitation.history import check_history
 from agents.sb3 import expert_digest
+from hetswarm_marl.scenarios.spec import MAX_SEED
 from hetswarm_marl.wrappers import SingleAgentEnv
 from train.config import LEARNERS, SUITES, EnvSection, TrainConfig
 from train.envs import SuiteSampler, make_parallel_env, make_team
@@ -262,10 +263,15 @@ def check_args(args: argparse.Namespace) -> None:
     check_dataset_id(args.dataset_id)
     check_history(args.history, "--history")
     check_history(args.history_stride, "--history-stride")
-    if args.episodes < 1:
-        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
-    if args.seed < 0:
-        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    if not 1 <= args.episodes <= MAX_EPISODES:
+        raise ValueError(
+            f"--episodes must be an integer in [1, {MAX_EPISODES}], got {args.episodes}"
+        )
+    if not 0 <= args.seed <= MAX_SEED - (args.episodes - 1):
+        raise ValueError(
+            f"--seed must be >= 0 and --seed + --episodes - 1 a seed (< 2**128); got --seed "
+            f"{args.seed} with --episodes {args.episodes}"
+        )
     if args.time_limit is not None and not (0 < args.time_limit < float("inf")):
         raise ValueError(
             f"--time-limit must be a positive number of seconds, got {args.time_limit}"
