@@ -157,3 +157,16 @@ def test_num_envs_beyond_memory_is_refused_before_any_world_is_built(n):
         hetswarm_marl.vector_env(num_envs=n)
     with pytest.raises(ValueError, match=r"num_envs must be an integer in \[1, 1024\]"):
         hetswarm_marl.subproc_vector_env(n, 2)
+
+
+def test_a_seed_whose_last_world_is_past_the_seed_range_names_the_rule():
+    v = hetswarm_marl.vector_env(num_envs=2)
+    try:
+        with pytest.raises(
+            ValueError, match=r"world i is reset with seed \+ i, and .* \+ 1 is not"
+        ):
+            v.reset(seed=2**128 - 1)
+        obs, _ = v.reset(seed=2**128 - 2)  # the last seed for the second world
+        assert obs["drone_0"].shape[0] == 2
+    finally:
+        v.close()

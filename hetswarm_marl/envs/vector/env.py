@@ -61,7 +61,7 @@ from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv, _resolve_source
 from hetswarm_marl.envs.vector import outcome as out_lib
 from hetswarm_marl.envs.vector.batch import BatchStepper, validate_actions
 from hetswarm_marl.scenarios.generator import GeneratorConfig
-from hetswarm_marl.scenarios.spec import ScenarioSpec, check_seed, short_repr
+from hetswarm_marl.scenarios.spec import MAX_SEED, ScenarioSpec, check_seed, short_repr
 
 log = logging.getLogger(__name__)
 
@@ -344,6 +344,11 @@ def world_seeds(seed: Any, n: int) -> list[int | None]:
                 check_seed(s, "reset() argument seed: ")
         return [None if s is None else int(s) for s in seed]
     check_seed(seed, "reset() argument ")
+    if int(seed) + n - 1 > MAX_SEED:
+        raise ValueError(
+            f"reset() argument 'seed': world i is reset with seed + i, and {short_repr(seed)} + "
+            f"{n - 1} is not a seed (integers in [0, 2**128)); pass a smaller seed or one per world"
+        )
     return [int(seed) + i for i in range(n)]
 
 
