@@ -42,7 +42,6 @@ from agents.imitation.data import check_dataset_id, dataset_dir, datasets_root
 from agents.imitation.dataset_files import DATA_FORMAT, INFO_KEY, MAX_EPISODES
 from agents.imitation.history import check_history
 from agents.sb3 import expert_digest
-from hetswarm_marl.scenarios.spec import MAX_SEED
 from hetswarm_marl.wrappers import SingleAgentEnv
 from train.config import LEARNERS, SUITES, EnvSection, TrainConfig
 from train.envs import SuiteSampler, make_parallel_env, make_team
@@ -56,6 +55,9 @@ MAX_EPISODE_STEPS = 100_000
 STEP_INFO_SKIP = ("is_success", "team_rewards")
 """View infos not stored per step (present at the end only, or a nested mapping)."""
 STAGING_PREFIX = ".collect-"
+MAX_RECORDED_SEED = 2**63 - 1
+"""The largest episode seed a dataset records: the seed goes into the HDF5 file as a 64-bit
+integer (h5py refuses a Python int past 2**64 after the episode has run); signed, to be safe."""
 NAMESPACE_FILE = "namespace_metadata.json"
 
 
@@ -267,10 +269,11 @@ def check_args(args: argparse.Namespace) -> None:
         raise ValueError(
             f"--episodes must be an integer in [1, {MAX_EPISODES}], got {args.episodes}"
         )
-    if not 0 <= args.seed <= MAX_SEED - (args.episodes - 1):
+    if not 0 <= args.seed <= MAX_RECORDED_SEED - (args.episodes - 1):
         raise ValueError(
-            f"--seed must be >= 0 and --seed + --episodes - 1 a seed (< 2**128); got --seed "
-            f"{args.seed} with --episodes {args.episodes}"
+            f"--seed must be >= 0 and --seed + --episodes - 1 < 2**63 (a dataset records each "
+            f"episode's seed as a 64-bit integer); got --seed {args.seed} with --episodes "
+            f"{args.episodes}"
         )
     if args.time_limit is not None and not (0 < args.time_limit < float("inf")):
         raise ValueError(

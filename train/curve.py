@@ -98,10 +98,16 @@ def read_curve(path: Path, label: str | None = None) -> Curve:
         raise ValueError(f"{csv_path}: larger than {MAX_CSV_BYTES} bytes; not a run's eval.csv")
     with csv_path.open(newline="") as f:
         reader = csv.DictReader(f)
-        missing = [c for c in COLUMNS if c not in (reader.fieldnames or ())]
-        if missing:
-            raise ValueError(f"{csv_path}: missing column(s) {missing}; has {reader.fieldnames}")
-        points = [_point(row, f"{csv_path} line {i}") for i, row in enumerate(reader, start=2)]
+        try:
+            missing = [c for c in COLUMNS if c not in (reader.fieldnames or ())]
+            if missing:
+                raise ValueError(
+                    f"{csv_path}: missing column(s) {missing}; has {reader.fieldnames}"
+                )
+            points = [_point(row, f"{csv_path} line {i}") for i, row in enumerate(reader, start=2)]
+        except csv.Error as exc:  # e.g. a field over the csv module's size limit
+            where = f"{csv_path} line {reader.line_num}"
+            raise ValueError(f"{where}: not a run's {EVAL_NAME} ({exc})") from None
     if label is None:
         label = str(csv_path.parent if csv_path.name == EVAL_NAME else csv_path)
     cols = list(zip(*points, strict=True)) if points else [(), (), ()]
@@ -141,15 +147,18 @@ def figure(curves: Sequence[Curve], title: str = "Learning curve") -> Any:
 def save_curves(curves: Sequence[Curve], out: Path, title: str = "Learning curve") -> Path:
     """Draw ``curves`` into ``out`` (format from its suffix), replacing it atomically."""
     out = Path(out)
+    if out.is_symlink() or (out.exists() and not out.is_file()):
+        raise ValueError(f"{out}: exists and is not a regular file; a figure is not written there")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp")
     fmt = out.suffix.lstrip(".").lower() or "png"
     try:
         figure(curves, title).savefig(tmp, format=fmt, dpi=110)
+        tmp.replace(out)
     except ValueError as exc:  # an unknown format
-        tmp.unlink(missing_ok=True)
         raise ValueError(f"{out}: cannot write this figure: {exc}") from None
-    tmp.replace(out)
+    finally:
+        tmp.unlink(missing_ok=True)
     return out
 
 

@@ -126,7 +126,8 @@ def test_an_existing_dataset_is_not_overwritten(collected, capsys):
         (["--dataset-id", "ns/x-v0", "--history-stride", "0"], "--history-stride"),
         (["--dataset-id", "ns/x-v0", "--episodes", "0"], "--episodes"),
         (["--dataset-id", "ns/x-v0", "--episodes", "10000000"], "--episodes must be an integer"),
-        (["--dataset-id", "ns/x-v0", "--seed", str(2**128 - 2), "--episodes", "3"], "< 2**128"),
+        (["--dataset-id", "ns/x-v0", "--seed", str(2**63 - 2), "--episodes", "3"], "< 2**63"),
+        (["--dataset-id", "ns/x-v0", "--seed", str(10**20)], "< 2**63"),
     ],
 )
 def test_bad_arguments_are_refused_before_collecting(tmp_path, capsys, monkeypatch, extra, message):

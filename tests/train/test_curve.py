@@ -92,3 +92,19 @@ def test_a_training_run_writes_its_learning_curve(tmp_path):
     assert len(rows) == 3  # header, the evaluation at 32 decisions and the final one
     assert (out / curve.CURVE_NAME).read_bytes()[:8] == PNG_MAGIC
     assert curve.read_curve(out).decisions == (32, 64)
+
+
+def test_out_that_is_not_a_regular_file_is_refused_and_leaves_no_temp_file(tmp_path, capsys):
+    run = _write_run(tmp_path / "a", [(1000, 0.25, 40), (2000, 0.7, 40)])
+    folder = tmp_path / "figs"
+    folder.mkdir()
+    assert curve.main([str(run), "--out", str(folder)]) == 2
+    assert "exists and is not a regular file" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "figs"] and folder.is_dir()
+
+
+def test_a_field_too_long_for_the_csv_reader_names_the_file(tmp_path, capsys):
+    path = tmp_path / "eval.csv"
+    path.write_text("timesteps,success_rate,n\n1," + "9" * 200_000 + ",40\n")
+    with pytest.raises(ValueError, match=r"eval\.csv line \d+: not a run's eval\.csv"):
+        curve.read_curve(path)
