@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 AGENT_TYPES = ("drone", "rover")
 
@@ -175,7 +176,17 @@ def parse_args(argv=None):
     p.add_argument("--n-rovers", type=int, default=1)
     p.add_argument("--checkpoint", default=None, help="save the algorithm here at the end")
     p.add_argument("--seed", type=int, default=0)
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if args.checkpoint:
+        ckpt = Path(args.checkpoint).expanduser()
+        if ckpt.exists() and not ckpt.is_dir():
+            p.error(f"--checkpoint {args.checkpoint}: a file exists (nothing was overwritten)")
+        if ckpt.is_dir() and any(ckpt.iterdir()):
+            p.error(
+                f"--checkpoint {args.checkpoint}: a non-empty directory exists "
+                "(nothing was overwritten)"
+            )
+    return args
 
 
 def main(argv=None) -> dict:

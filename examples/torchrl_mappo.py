@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import math
 import time
 
 import torch
@@ -240,29 +241,63 @@ def run(args) -> dict[str, float]:
     return stats
 
 
+def _int_in(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi]."""
+
+    def check(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be in [{lo}, {hi}], got {value}")
+        return value
+
+    return check
+
+
+def _learning_rate(text: str) -> float:
+    """An argparse type: a finite float in (0, 1]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and 0.0 < value <= 1.0):
+        raise argparse.ArgumentTypeError(f"must be finite in (0, 1], got {text}")
+    return value
+
+
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument(
         "--frames",
         "--budget",
-        type=int,
+        type=_int_in(1, 10**12),
         default=256,
         dest="frames",
         help="total environment frames (team steps)",
     )
-    p.add_argument("--frames-per-batch", type=int, default=128)
-    p.add_argument("--minibatch", type=int, default=64)
-    p.add_argument("--epochs", type=int, default=2)
-    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--frames-per-batch", type=_int_in(1, 10**7), default=128)
+    p.add_argument("--minibatch", type=_int_in(1, 10**7), default=64)
+    p.add_argument("--epochs", type=_int_in(1, 10**4), default=2)
+    p.add_argument("--lr", type=_learning_rate, default=3e-4)
     p.add_argument("--scenario", default="dynamic", help="scenario family")
     p.add_argument("--time-limit", type=float, default=2.0, help="episode time limit (s)")
     p.add_argument("--ippo", action="store_true", help="decentralised critics (IPPO)")
-    p.add_argument("--num-envs", type=int, default=4, help="batched worlds (vector env)")
+    p.add_argument(
+        "--num-envs", type=_int_in(1, 4096), default=4, help="batched worlds (vector env)"
+    )
     p.add_argument(
         "--pettingzoo", action="store_true", help="one world through TorchRL's PettingZooWrapper"
     )
     p.add_argument("--seed", type=int, default=0)
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if not args.pettingzoo and args.frames_per_batch % args.num_envs:
+        p.error(
+            f"--frames-per-batch ({args.frames_per_batch}) must be a multiple of "
+            f"--num-envs ({args.num_envs})"
+        )
+    return args
 
 
 def main(argv=None) -> dict[str, float]:

@@ -7,6 +7,7 @@ RLlib pins gymnasium==1.2.2, so the example runs in ``.venvs/rllib`` (made by
 from __future__ import annotations
 
 import pytest
+import rllib_ppo  # argparse, json and time only at import: no Ray needed for parse_args
 
 CLUSTER_RUN = """
 import sys
@@ -63,3 +64,31 @@ def test_existing_cluster_with_an_env_runner(python, run_python, last_json):
         timeout=200,
     )
     _check(last_json(proc.stdout), agents=("drone", "rover"))
+
+
+@pytest.mark.parametrize("kind", ["file", "non-empty directory"])
+def test_existing_checkpoint_path_is_refused_before_training(kind, tmp_path, capsys):
+    """``--checkpoint`` never writes into an existing file or a non-empty folder: refused by
+    parse_args, before Ray starts, and the old contents stay."""
+    if kind == "file":
+        target = tmp_path / "ckpt"
+        target.write_text("keep")
+        keep = target
+    else:
+        target = tmp_path / "ckpt"
+        target.mkdir()
+        keep = target / "old.txt"
+        keep.write_text("keep")
+    with pytest.raises(SystemExit) as exc:
+        rllib_ppo.parse_args(["--checkpoint", str(target)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--checkpoint" in err and "nothing was overwritten" in err
+    assert keep.read_text() == "keep"
+
+
+def test_new_or_empty_checkpoint_path_is_accepted(tmp_path):
+    assert rllib_ppo.parse_args(["--checkpoint", str(tmp_path / "new")]).checkpoint
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert rllib_ppo.parse_args(["--checkpoint", str(empty)]).checkpoint == str(empty)

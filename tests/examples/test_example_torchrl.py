@@ -96,6 +96,35 @@ def test_tiny_mappo_collects_and_updates(extra):
         assert math.isfinite(stats[f"{g}_loss"])
 
 
-def test_frames_per_batch_must_split_over_the_worlds():
-    with pytest.raises(SystemExit, match="multiple of --num-envs"):
+def test_frames_per_batch_must_split_over_the_worlds(capsys):
+    """Refused by parse_args (before any env is made); one world (--pettingzoo) has no such rule."""
+    with pytest.raises(SystemExit) as exc:
         torchrl_mappo.main(["--frames", "30", "--frames-per-batch", "30", "--num-envs", "4"])
+    assert exc.value.code == 2
+    assert "multiple of --num-envs" in capsys.readouterr().err
+    assert torchrl_mappo.parse_args(["--frames-per-batch", "30", "--pettingzoo"]).num_envs == 4
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"),
+    [
+        ("--frames", "0"),
+        ("--frames-per-batch", "0"),
+        ("--minibatch", "0"),
+        ("--minibatch", "-4"),
+        ("--epochs", "0"),
+        ("--num-envs", "0"),
+        ("--num-envs", "100000"),
+        ("--frames-per-batch", "1e9"),
+        ("--lr", "0"),
+        ("--lr", "nan"),
+        ("--lr", "2"),
+    ],
+)
+def test_bad_sizes_are_refused_naming_the_flag(flag, value, capsys):
+    """Sizes and counts are integers >= 1 (bounded), the learning rate finite in (0, 1]: refused
+    by argparse before any work, not a ZeroDivisionError or torch error later."""
+    with pytest.raises(SystemExit) as exc:
+        torchrl_mappo.parse_args([flag, value])
+    assert exc.value.code == 2
+    assert flag in capsys.readouterr().err
