@@ -18,6 +18,7 @@ import statistics
 import time
 
 import numpy as np
+from argtypes import positive_int
 
 import hetswarm_marl
 
@@ -126,20 +127,9 @@ def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def _positive_int(text: str) -> int:
-    """An argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=_positive_int, default=5000)
+    parser.add_argument("--steps", type=positive_int, default=5000)
     args = parser.parse_args()
     steps = bench_steps(args.steps)
     ratio_inside = steps["us_per_step"] / steps["physics_us_per_step"]

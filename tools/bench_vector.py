@@ -26,7 +26,6 @@ the median over rounds and only ratios of the same run are compared:
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import statistics
 import sys
@@ -40,6 +39,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # ``train`` is a program package of the repository root
     sys.path.insert(0, str(ROOT))
+
+from argtypes import positive_int, positive_seconds  # noqa: E402
 
 import hetswarm_marl  # noqa: E402
 
@@ -395,40 +396,18 @@ def _expert_mode(agent: str, batch: int) -> str:
     return "per-row loop"
 
 
-def _positive_int(text: str) -> int:
-    """An argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
-def _positive_seconds(text: str) -> float:
-    """An argparse type: a finite float > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text}")
-    return value
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--rounds", type=_positive_int, default=7, help="interleaved rounds (median)"
+        "--rounds", type=positive_int, default=7, help="interleaved rounds (median)"
     )
-    parser.add_argument("--seconds", type=_positive_seconds, default=0.25, help="seconds per block")
+    parser.add_argument("--seconds", type=positive_seconds, default=0.25, help="seconds per block")
     parser.add_argument("--no-ppo", action="store_true", help="skip the PPO fps comparison")
     parser.add_argument(
-        "--ppo-steps", type=_positive_int, default=2048, help="PPO timesteps per run"
+        "--ppo-steps", type=positive_int, default=2048, help="PPO timesteps per run"
     )
     parser.add_argument(
-        "--ppo-rounds", type=_positive_int, default=3, help="PPO runs after the first"
+        "--ppo-rounds", type=positive_int, default=3, help="PPO runs after the first"
     )
     args = parser.parse_args()
     mem = bench_memory()  # first, in a fresh process
