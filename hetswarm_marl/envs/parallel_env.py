@@ -206,7 +206,7 @@ class HetSwarmParallelEnv(ParallelEnv):
                     stacklevel=3,
                 )
             if options.get("scenario") is not None:
-                src = _resolve_source(options["scenario"], f"{where}['scenario']")
+                src = resolve_source(options["scenario"], f"{where}['scenario']")
         if isinstance(src, GeneratorConfig):
             spec = generate_scenario(src, rng, n_drones=cfg.n_drones, n_rovers=cfg.n_rovers)
         else:
@@ -222,12 +222,17 @@ class HetSwarmParallelEnv(ParallelEnv):
                 validate_scenario(
                     spec, label, body_radius=radius, drone_radius=drone_r, rover_radius=rover_r
                 )
-        if _arena_of(spec).diagonal + 1.0 > self._pad_dist + 1e-9:
-            raise ValueError(
-                f"scenario {short_repr(spec.name)}: arena is larger than the one the observation "
-                "spaces were built for; build the env with this scenario instead"
-            )
+        self.check_fits(spec, f"scenario {short_repr(spec.name)}")
         return spec
+
+    def check_fits(self, src: ScenarioSpec | GeneratorConfig, where: str) -> None:
+        """``ValueError`` starting with ``where`` if the arena of ``src`` is larger than the
+        one this env's observation spaces were built for."""
+        if _arena_of(src).diagonal + 1.0 > self._pad_dist + 1e-9:
+            raise ValueError(
+                f"{where}: arena is larger than the one the observation spaces were built "
+                "for; build the env with this scenario instead"
+            )
 
     def step(self, actions: dict[str, np.ndarray]):
         if self._needs_reset or not self.agents:
@@ -400,10 +405,10 @@ class HetSwarmParallelEnv(ParallelEnv):
 
 
 def _scenario_source(cfg: EnvConfig) -> ScenarioSpec | GeneratorConfig:
-    return _resolve_source(cfg.scenario, "EnvConfig field 'scenario'")
+    return resolve_source(cfg.scenario, "EnvConfig field 'scenario'")
 
 
-def _resolve_source(src: Any, where: str) -> ScenarioSpec | GeneratorConfig:
+def resolve_source(src: Any, where: str) -> ScenarioSpec | GeneratorConfig:
     """A scenario source (name, file, ScenarioSpec or GeneratorConfig), checked; errors are
     ``ValueError`` starting with ``where`` (the argument it came from)."""
     if isinstance(src, GeneratorConfig):

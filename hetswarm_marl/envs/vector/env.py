@@ -57,7 +57,7 @@ from gymnasium.vector.utils import batch_space
 
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs.infos import INFO_KEYS
-from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv, _resolve_source
+from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv, resolve_source
 from hetswarm_marl.envs.vector import outcome as out_lib
 from hetswarm_marl.envs.vector.batch import BatchStepper, validate_actions
 from hetswarm_marl.scenarios.generator import GeneratorConfig
@@ -377,12 +377,8 @@ def check_options(env: HetSwarmParallelEnv, options: Any, where: str) -> None:
     if isinstance(scenario, ScenarioSpec | GeneratorConfig):
         src = scenario
     else:
-        src = _resolve_source(scenario, f"{where}['scenario']")
-    if src.arena.diagonal + 1.0 > env._pad_dist + 1e-9:
-        raise ValueError(
-            f"{where}['scenario']: the arena is larger than the one the observation spaces "
-            "were built for; build the env with this scenario instead"
-        )
+        src = resolve_source(scenario, f"{where}['scenario']")
+    env.check_fits(src, f"{where}['scenario']")
 
 
 def _stack_infos(rows: list[dict[str, Any]]) -> dict[str, np.ndarray]:
