@@ -3,6 +3,12 @@
 Bodies are created once per distinct geometry and reused across resets (re-posing is ~100x
 cheaper than reloading); unused pool bodies are parked far outside the arena. Moving obstacles
 are kinematic: their pose is set from ``Motion.position_at(t)`` before every physics substep.
+
+The bodies are made with maximal coordinates (plain static rigid bodies). As fixed-base
+multibodies, PyBullet's default, each cost about 0.4 us of every substep even when parked (a
+third of a substep's physics with 24 obstacles and a grown pool); as rigid bodies they cost
+almost nothing. Vehicle trajectories are bit-identical either way (90 expert episodes compared,
+collisions included), so no model trained before is stale.
 """
 
 from __future__ import annotations
@@ -82,7 +88,11 @@ class ObstacleField:
             vis = p.createVisualShape(
                 p.GEOM_BOX, halfExtents=ext, rgbaColor=_COLOURS[ob.kind], physicsClientId=c
             )
-        body = p.createMultiBody(0, col, vis, (0, 0, _PARK_Z), physicsClientId=c)
+        # maximal coordinates: a plain static rigid body, which Bullet's multibody pipeline
+        # skips; a fixed-base multibody (the default) costs every substep, parked or not
+        body = p.createMultiBody(
+            0, col, vis, (0, 0, _PARK_Z), useMaximalCoordinates=True, physicsClientId=c
+        )
         self._pool.setdefault(key, []).append(body)
         return body
 
