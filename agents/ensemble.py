@@ -91,18 +91,30 @@ def _members(folder: Path, members: Any, where: Path) -> tuple[Path, ...]:
     out: list[Path] = []
     for name in members:
         if not isinstance(name, str) or not name or Path(name).is_absolute():
-            raise ValueError(f"{where}: members entry {name!r} is not a relative folder name")
-        path = (folder / name).resolve()
-        if path == root or not path.is_relative_to(root):
-            raise ValueError(f"{where}: members entry {name!r} is outside the ensemble folder")
-        if not path.is_dir():
-            raise ValueError(f"{where}: members entry {name!r} is not a folder")
-        if is_ensemble(path):
-            raise ValueError(f"{where}: members entry {name!r} is itself an ensemble")
+            raise ValueError(f"{where}: members entry {name!r:.80} is not a relative folder name")
+        try:
+            path = _member(folder, root, name, where)
+        except OSError as exc:  # a name too long for the file system, a loop, no access
+            raise ValueError(
+                f"{where}: members entry {name!r:.80} cannot be read: {exc.strerror or exc}"
+            ) from None
         if path in out:
-            raise ValueError(f"{where}: members entry {name!r} is listed twice")
+            raise ValueError(f"{where}: members entry {name!r:.80} is listed twice")
         out.append(path)
     return tuple(out)
+
+
+def _member(folder: Path, root: Path, name: str, where: Path) -> Path:
+    """The member folder ``name`` resolved, checked to be a folder inside ``root`` that is not
+    an ensemble (``where``: the ensemble file, for the message)."""
+    path = (folder / name).resolve()
+    if path == root or not path.is_relative_to(root):
+        raise ValueError(f"{where}: members entry {name!r:.80} is outside the ensemble folder")
+    if not path.is_dir():
+        raise ValueError(f"{where}: members entry {name!r:.80} is not a folder")
+    if is_ensemble(path):
+        raise ValueError(f"{where}: members entry {name!r:.80} is itself an ensemble")
+    return path
 
 
 def combine_actions(acts: np.ndarray, combine: str) -> np.ndarray:

@@ -69,9 +69,46 @@ def save_stats(vecnormalize: Any, path: Path) -> None:
     tmp.replace(path)
 
 
+MAX_ZIP_DIRECTORY_BYTES = 1 << 16
+"""The largest central directory of a model's zip (``model.zip``, ``vecnormalize.npz``): a
+few hundred bytes for their handful of entries. ``zipfile`` reads the whole directory into
+one ``ZipInfo`` per entry before any check can run (a 26 MB zip of empty entries took 160 MB
+and 3 s), so its size is read from the end record first."""
+_EOCD = b"PK\x05\x06"
+_ZIP64_LOCATOR = b"PK\x06\x07"
+_ZIP64_EOCD = b"PK\x06\x06"
+
+
+def check_zip_directory(path: Path, limit: int = MAX_ZIP_DIRECTORY_BYTES) -> None:
+    """ValueError unless the zip at ``path`` has an end record (zip64 too, as ``zipfile``
+    finds it: the last one within the final 64 KiB) declaring a central directory of at most
+    ``limit`` bytes. Reads the file's tail only."""
+    with open(path, "rb") as f:
+        size = f.seek(0, 2)
+        f.seek(max(0, size - (22 + 0xFFFF)))
+        tail = f.read()
+        at = tail.rfind(_EOCD)
+        if at < 0 or len(tail) - at < 22:
+            raise ValueError("not a zip file (no end of central directory record)")
+        directory = int.from_bytes(tail[at + 12 : at + 16], "little")
+        locator = tail[at - 20 : at] if at >= 20 else b""
+        if locator[:4] == _ZIP64_LOCATOR:
+            f.seek(int.from_bytes(locator[8:16], "little"))
+            record = f.read(56)
+            if len(record) < 56 or record[:4] != _ZIP64_EOCD:
+                raise ValueError("corrupt zip64 end of central directory record")
+            directory = max(directory, int.from_bytes(record[40:48], "little"))
+    if directory > limit:
+        raise ValueError(
+            f"its zip directory is {directory} bytes, over the limit of {limit} (a model's "
+            "zip has a handful of entries)"
+        )
+
+
 def _check_entry_sizes(path: Path, limit: int) -> None:
     """ValueError if an entry of the zip (``.npz``) at ``path`` unpacks to more than ``limit``
     bytes: checked from the zip's directory before anything is decompressed."""
+    check_zip_directory(path)
     with zipfile.ZipFile(path) as z:
         for info in z.infolist():
             if info.file_size > limit:

@@ -55,6 +55,7 @@ from agents.imitation.history import FrameHistory, check_history, stacked_space
 from agents.imitation.trail import LeaderTrail
 from agents.model_stats import (
     ObsStats,
+    check_zip_directory,
     read_stats,
 )
 from agents.residual.compose import HeldPolicy, ResidualPolicy, residual_observation_space
@@ -89,6 +90,9 @@ is 512): checked on the weights' shapes before a network is built."""
 MAX_LAYERS = 16
 """The most hidden layers of one MLP, LSTM layers or critics a loaded network may have."""
 CKPT_RE = re.compile(r"ckpt_(\d+)_steps\.zip$")
+MAX_SB3_SEED = 2**32 - 1
+"""The largest seed an SB3 model takes: ``set_random_seed`` seeds NumPy's global generator,
+which refuses larger ones (a raw "Seed must be between 0 and 2**32 - 1" naming no field)."""
 
 RESIDUAL_FEATURES = ("full", "threat")
 RESIDUAL_DEFAULTS: dict[str, Any] = {
@@ -129,6 +133,15 @@ CHECKED_KWARGS = (
 IGNORED_KWARGS = ("log_std_init", "ortho_init", "optimizer_kwargs", "normalize_images")
 """``policy_kwargs`` that only shape the initial weights or training (overwritten by the
 loaded weights)."""
+
+
+def check_sb3_seed(seed: Any, name: str) -> None:
+    """ValueError naming ``name`` unless ``seed`` is an integer in [0, ``MAX_SB3_SEED``]."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SB3_SEED:
+        raise ValueError(
+            f"{name} must be an integer in [0, 2**32 - 1] (SB3 seeds NumPy's global generator "
+            f"with it), got {seed!r:.40}"
+        )
 
 
 def algo_class(name: str) -> type:
@@ -324,6 +337,7 @@ def read_weights(algo: str, model_path: Path) -> dict[str, Any]:
     import torch
 
     try:
+        check_zip_directory(model_path)
         with zipfile.ZipFile(model_path) as z:
             info = z.getinfo(WEIGHTS_ENTRY)
             if info.file_size > MAX_WEIGHTS_BYTES:

@@ -12,7 +12,7 @@ from typing import Any
 from eval.config import RunConfig
 from eval.provenance import record_software
 from eval.runner import run
-from eval.store import RunLock, make_out_dir, open_run, sort_records
+from eval.store import RunLock, check_fresh_or_run, make_out_dir, open_run, sort_records
 from eval.summary import markdown, summary_rows
 from eval.tasks import EpisodeTask, build_tasks
 
@@ -47,6 +47,7 @@ def execute_run(cfg: RunConfig, tasks: list[EpisodeTask] | None = None) -> RunOu
     out = Path(cfg.out)
     tasks = build_tasks(cfg) if tasks is None else tasks
     identity = cfg.identity()
+    check_fresh_or_run(out)  # before the lock file goes into a folder that is not a run's
     make_out_dir(out)
     with RunLock(out):
         open_run(out, identity)

@@ -33,7 +33,14 @@ from eval.policies import (
 )
 from eval.provenance import read_software, software_mismatch
 from eval.runner import BackendError
-from eval.store import EPISODES, RunMismatch, check_out_dir, record_problem, sort_records
+from eval.store import (
+    EPISODES,
+    RunMismatch,
+    check_fresh_or_run,
+    check_out_dir,
+    record_problem,
+    sort_records,
+)
 from eval.summary import (
     EPISODE_METRICS,
     overview_table,
@@ -190,6 +197,10 @@ def config_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) 
         suites, files, assignment, args.episodes, args.seed
     )
     check_out(out, parser)
+    try:
+        check_fresh_or_run(out)
+    except RunMismatch as exc:
+        parser.error(f"argument --out: {exc}")
     return RunConfig(
         suites=suites,
         scenario_files=files,

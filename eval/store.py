@@ -2,9 +2,10 @@
 finished episode, appended and flushed), ``trajectories/`` and ``.lock``.
 
 A rerun with the same identity resumes: finished episodes (by key) are skipped. A run with a
-different identity is refused (``RunMismatch``) so records never mix, and so is a second run
-while one holds the directory's lock (``RunLocked``; ``flock``, released when the holder's
-process ends, however it ends).
+different identity is refused (``RunMismatch``) so records never mix, and so is a directory
+that holds files but no ``run.json`` (a run's summary and figures would replace files there),
+and a second run while one holds the directory's lock (``RunLocked``; ``flock``, released
+when the holder's process ends, however it ends).
 
 Records are keyed (``key``): a line repeated verbatim is dropped on read, and two different
 records under one key mean the file is damaged. A last line that is not a whole record (a
@@ -61,6 +62,23 @@ def check_out_dir(out: Path) -> None:
         raise ValueError(f"{out}: {base} is not a directory")
     if not os.access(base, os.W_OK | os.X_OK):
         raise ValueError(f"{out}: {base} is not writable")
+
+
+def check_fresh_or_run(out: Path) -> None:
+    """``RunMismatch`` if ``out`` is a directory that holds files but no run (no
+    ``run.json``): a run writes ``summary.md``, ``summary.json``, ``figures/`` and more, which
+    would replace files of the same names there. What a run killed before it wrote
+    ``run.json`` leaves (``.lock``, ``run.tmp``) does not count."""
+    if not out.is_dir() or (out / MANIFEST).exists():
+        return
+    leftovers = {LOCK, Path(MANIFEST).with_suffix(".tmp").name}
+    held = sorted(p.name for p in out.iterdir() if p.name not in leftovers)
+    if held:
+        shown = ", ".join(held[:5]) + (f" and {len(held) - 5} more" if len(held) > 5 else "")
+        raise RunMismatch(
+            f"{out} is not empty ({shown}) and holds no {MANIFEST}, so it is not an eval run "
+            "folder; a run would write over files there: use a new or empty --out directory"
+        )
 
 
 def make_out_dir(out: Path) -> None:
@@ -132,6 +150,7 @@ def open_run(out: Path, identity: dict[str, Any]) -> None:
         return
     if (out / EPISODES).exists():
         raise RunMismatch(f"{out} has {EPISODES} but no {MANIFEST}; use another --out directory")
+    check_fresh_or_run(out)
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(identity, indent=2) + "\n")
     os.replace(tmp, path)

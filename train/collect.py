@@ -19,16 +19,21 @@ Datasets land under ``--out`` (Minari's ``MINARI_DATASETS_PATH``; default ``runs
 never in ``~/.minari``. An existing dataset id is refused (nothing is overwritten), and so is an
 id outside Minari's grammar, before any episode runs. The dataset is written into a hidden
 staging folder of ``--out`` (``.collect-*``) and moved to its id's folder when complete: a run
-that fails or is stopped leaves no partial dataset under the id.
+that fails or is stopped leaves no partial dataset under the id. A staging folder holds this
+tool's lock file (``.collect.lock``, ``flock``-ed while the run lives); one whose lock nobody
+holds was left by a killed run and is removed by the next collection into the same ``--out``
+(a ``.collect-*`` folder without the lock file is only named in a warning, never removed).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import fcntl
 import logging
 import os
 import shutil
+import stat
 import sys
 import tempfile
 import warnings
@@ -55,6 +60,8 @@ MAX_EPISODE_STEPS = 100_000
 STEP_INFO_SKIP = ("is_success", "team_rewards")
 """View infos not stored per step (present at the end only, or a nested mapping)."""
 STAGING_PREFIX = ".collect-"
+STAGING_LOCK = ".collect.lock"
+"""The lock file in a staging folder: held (``flock``) by the collection writing there."""
 MAX_RECORDED_SEED = 2**63 - 1
 """The largest episode seed a dataset records: the seed goes into the HDF5 file as a 64-bit
 integer (h5py refuses a Python int past 2**64 after the episode has run); signed, to be safe."""
@@ -176,17 +183,78 @@ def staged(out: Path, dataset_id: str) -> Iterator[Path]:
     is left empty: after a failure nothing is left under the id."""
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
+    remove_stale_stages(out)
     stage = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out))
+    lock = None
     published = False
     try:
+        lock = _lock_stage(stage)
         yield stage
         publish(stage, out, dataset_id)
         published = True
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+        if lock is not None:
+            os.close(lock)
         if created and not published:
             with contextlib.suppress(OSError):
                 out.rmdir()
+
+
+def _lock_stage(stage: Path) -> int:
+    """Hold ``stage``'s lock file for this process's lifetime (the kernel drops the ``flock``
+    however the process ends); the open descriptor. The file is locked under a temporary name
+    and then renamed, so a ``STAGING_LOCK`` that exists is never free while its run lives."""
+    tmp = stage / f"{STAGING_LOCK}.tmp"
+    fd = os.open(tmp, os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        os.rename(tmp, stage / STAGING_LOCK)
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def remove_stale_stages(out: Path) -> list[Path]:
+    """Remove the staging folders in ``out`` that killed collections left (their lock file is
+    held by no process); the folders removed. A ``.collect-*`` folder without the lock file
+    (another tool's, or one made before the lock existed) is named in a warning and kept."""
+    removed: list[Path] = []
+    for entry in sorted(out.iterdir()):
+        if not entry.name.startswith(STAGING_PREFIX) or entry.is_symlink() or not entry.is_dir():
+            continue
+        if _remove_if_abandoned(entry):
+            log.info("removed %s, the staging folder of a collection that was stopped", entry)
+            removed.append(entry)
+        elif not (entry / STAGING_LOCK).exists():
+            log.warning(
+                "%s looks like a staging folder of an interrupted collection but has no %s; "
+                "it was left alone (remove it if no collection is running)",
+                entry,
+                STAGING_LOCK,
+            )
+    return removed
+
+
+def _remove_if_abandoned(stage: Path) -> bool:
+    """Remove ``stage`` if its lock file is a regular file that no process holds."""
+    try:
+        fd = os.open(stage / STAGING_LOCK, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return False
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return False
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:  # a live collection holds it
+            return False
+        shutil.rmtree(stage, ignore_errors=True)
+        return not stage.exists()
+    finally:
+        os.close(fd)
 
 
 def publish(stage: Path, out: Path, dataset_id: str) -> None:

@@ -28,6 +28,7 @@ import torch
 
 from agents.ensemble import is_ensemble, read_ensemble
 from agents.sb3 import CONFIG_NAME, read_config, resolve
+from eval.cli import MAX_EPISODES, MAX_WORKERS
 from eval.config import RunConfig
 from eval.policies import PolicyError, parse_assignments, preflight
 from eval.runner import execute
@@ -183,8 +184,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", help="directory for episodes.jsonl and summary.md")
     args = p.parse_args(argv)
-    if args.episodes < 1 or args.seed < 0 or args.workers < 1:
-        p.error("--episodes and --workers must be >= 1, --seed >= 0")
+    if not (1 <= args.episodes <= MAX_EPISODES and 1 <= args.workers <= MAX_WORKERS):
+        p.error(
+            f"--episodes must lie in [1, {MAX_EPISODES}] and --workers in [1, {MAX_WORKERS}], "
+            f"got {args.episodes} and {args.workers}"
+        )
+    if args.seed < 0:
+        p.error(f"--seed must be >= 0, got {args.seed}")
     if args.out:
         try:
             check_out(Path(args.out))

@@ -15,7 +15,7 @@ from typing import Any
 
 from agents.ensemble import is_ensemble
 from agents.residual.gate import GateParams
-from agents.sb3 import ALGOS, MAX_REPEAT, MODES, ON_POLICY
+from agents.sb3 import ALGOS, MAX_REPEAT, MODES, ON_POLICY, check_sb3_seed
 from hetswarm_marl.config import RewardConfig, read_data_file
 from hetswarm_marl.envs.vector.env import MAX_NUM_ENVS
 from train.hyper import check_hyper
@@ -290,8 +290,7 @@ class TrainConfig:
                 f"num_workers must be <= num_envs ({self.num_envs}): each worker process steps "
                 f"a block of the worlds, got {_short(self.num_workers)}"
             )
-        if not _is_int(self.seed) or self.seed < 0:
-            raise ValueError(f"seed must be an integer >= 0, got {_short(self.seed)}")
+        check_sb3_seed(self.seed, "seed")
         if self.max_minutes is not None and not (
             _is_number(self.max_minutes) and 0 < self.max_minutes < math.inf
         ):
@@ -418,10 +417,10 @@ def _section(cls: type, values: dict[str, Any], where: str) -> Any:
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"config file {path} does not exist")
     try:  # size, nesting and alias limits as for scenario files; plain data only
         raw = read_data_file(path, "training config") or {}
+    except FileNotFoundError:
+        raise ValueError(f"config file {path} does not exist") from None
     except ValueError as exc:
         raise ValueError(f"config file {path}: not a readable YAML file ({exc})") from exc
     if not isinstance(raw, dict):

@@ -65,7 +65,7 @@ from agents.imitation.data import (
 )
 from agents.imitation.history import check_history, stacked_space
 from agents.imitation.trail import LeaderTrail
-from agents.sb3 import CONFIG_NAME, MODEL_NAME, RECURRENT, STATS_NAME
+from agents.sb3 import CONFIG_NAME, MODEL_NAME, RECURRENT, STATS_NAME, check_sb3_seed
 from train.collect import DEFAULT_ROOT, make_view
 from train.config import LEARNERS, SUITES, EnvSection, TrainConfig
 from train.stages import SUMMARY_NAME, Validation, validate_stages
@@ -215,6 +215,7 @@ def resolve_plan(args: argparse.Namespace) -> Plan:
         raise ValueError(f"--leader-trail is for a rover learner, not {learner}")
     suite = args.suite or _dataset_field(info["suite"], SUITES, "suite", args.dataset)
     net_arch = _net_arch(args.net_arch)
+    check_sb3_seed(args.seed, "--seed")  # the cloned SB3 model's seed too
     bc = BCConfig(
         args.epochs, args.batch_size, _lr(args.lr), args.loss, seed=args.seed, seq_len=args.seq_len
     )

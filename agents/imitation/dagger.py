@@ -31,6 +31,7 @@ from agents.imitation.data import Demonstrations, sequence_starts
 from agents.imitation.history import FrameHistory, check_history
 from agents.imitation.trail import LeaderTrail
 from agents.sb3 import is_recurrent
+from hetswarm_marl.scenarios.spec import MAX_SEED
 
 log = logging.getLogger(__name__)
 
@@ -67,6 +68,12 @@ class DAggerConfig:
                 raise ValueError(f"dagger.{name} must be a number in [0, 1], got {value!r:.40}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"dagger.seed must be an integer >= 0, got {self.seed!r:.40}")
+        rollouts = self.rounds * self.episodes_per_round
+        if self.seed + rollouts - 1 > MAX_SEED:  # refused here, not at a reset after BC ran
+            raise ValueError(
+                f"dagger.seed + rounds * episodes_per_round - 1 must be < 2**128 (each "
+                f"rollout's reset seed), got seed {self.seed!r:.40} with {rollouts} rollouts"
+            )
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -78,17 +80,7 @@ def read_data_file(path: str | Path, what: str = "data") -> Any:
     the file on any problem, ``FileNotFoundError`` if it does not exist."""
     path = Path(path)
     source = str(path)
-    try:
-        if not path.is_file():
-            raise FileNotFoundError(f"{what} file not found: {source}")
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ValueError(f"{source}: {size} bytes; a {what} file has at most {MAX_FILE_BYTES}")
-        data = path.read_bytes()[: MAX_FILE_BYTES + 1]
-    except OSError as exc:
-        if isinstance(exc, FileNotFoundError):
-            raise
-        raise ValueError(f"{source}: cannot read the {what} file: {exc.strerror or exc}") from exc
+    data = _read_regular_file(path, what)
     if len(data) > MAX_FILE_BYTES:
         raise ValueError(f"{source}: more than {MAX_FILE_BYTES} bytes")
     try:
@@ -100,6 +92,38 @@ def read_data_file(path: str | Path, what: str = "data") -> Any:
     if path.suffix == ".json":
         return _parse_json(text, source)
     return _parse_yaml(text, source, path.suffix.lstrip(".").upper() or "YAML")
+
+
+def _read_regular_file(path: Path, what: str) -> bytes:
+    """At most ``MAX_FILE_BYTES + 1`` bytes of the regular file at ``path``. Opened without
+    blocking and checked on the open descriptor, so a directory, FIFO or device (also behind
+    a symlink, or swapped in after a check) is a ``ValueError`` naming it, never a hang or an
+    endless read; ``FileNotFoundError`` if nothing is there."""
+    source = str(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{what} file not found: {source}") from None
+    except IsADirectoryError:
+        raise ValueError(f"{source}: a directory, not a {what} file") from None
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot read the {what} file: {exc.strerror or exc}") from exc
+    try:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise ValueError(f"{source}: a directory, not a {what} file")
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError(f"{source}: not a regular file (a FIFO, socket or device)")
+        if info.st_size > MAX_FILE_BYTES:
+            raise ValueError(
+                f"{source}: {info.st_size} bytes; a {what} file has at most {MAX_FILE_BYTES}"
+            )
+        with os.fdopen(os.dup(fd), "rb") as f:
+            return f.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot read the {what} file: {exc.strerror or exc}") from exc
+    finally:
+        os.close(fd)
 
 
 class _DuplicateJsonKey(Exception):

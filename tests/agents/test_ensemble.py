@@ -130,6 +130,7 @@ BAD = {
     "listed twice": ({"learner": LEARNER, "members": ["member-1", "./member-1"]}, "twice"),
     "too many": ({"learner": LEARNER, "members": ["member-1"] * 17}, "1 to 16"),
     "bad yaml": ("learner: [drone_0\n", "not valid YAML"),
+    "a 40 kB name": ({"learner": LEARNER, "members": ["m" * 40_000]}, "cannot be read"),
 }
 
 
@@ -143,6 +144,7 @@ def test_bad_ensemble_files_are_refused_by_field(ensemble, env, tmp_path, case):
     with pytest.raises(ValueError, match=words) as err:
         load_policy(folder, env, LEARNER)
     assert ENSEMBLE_NAME in str(err.value)
+    assert len(str(err.value)) < 1000  # the file's values are quoted cut short
 
 
 def test_nested_ensemble_and_wrong_agent_are_refused(ensemble, env, tmp_path):

@@ -388,6 +388,42 @@ def test_a_zip_bomb_in_the_statistics_is_refused_before_unpacking(model_dirs, en
         load_policy(folder, env, "rover_0")
 
 
+def _pad_directory(zip_path: Path, entries: int) -> None:
+    """Add ``entries`` empty entries: the zip's central directory grows ~50 bytes each."""
+    with zipfile.ZipFile(zip_path, "a") as z:
+        for i in range(entries):
+            z.writestr(f"pad/{i}", b"")
+
+
+@pytest.mark.parametrize("name", ["model.zip", "vecnormalize.npz"])
+def test_a_zip_with_a_huge_directory_is_refused_before_it_is_parsed(
+    model_dirs, env, tmp_path, name
+):
+    """zipfile builds one ZipInfo per directory entry before anything can be checked (a 1 GB
+    zip of empty entries: millions, gigabytes of memory); the directory's size is read from
+    the zip's end record first and a model's zip has a handful of entries."""
+    folder = _copy(model_dirs["ppo"], tmp_path / "padded")
+    _pad_directory(folder / name, 2000)
+    with pytest.raises(ValueError, match=rf"{name}.*zip directory is \d+ bytes, over the limit"):
+        load_policy(folder, env, "rover_0")
+
+
+def test_the_zip_directory_check_reads_zip64_end_records(tmp_path):
+    from agents.model_stats import check_zip_directory
+
+    path = tmp_path / "z64.zip"
+    with zipfile.ZipFile(path, "w") as z:
+        with z.open("big", "w", force_zip64=True) as f:
+            f.write(b"x")
+        for i in range(70_000):  # past 65535 entries: a zip64 end record
+            z.writestr(str(i), b"")
+    with pytest.raises(ValueError, match="zip directory is"):
+        check_zip_directory(path)
+    (tmp_path / "junk.zip").write_bytes(b"\0" * 100)
+    with pytest.raises(ValueError, match="not a zip file"):
+        check_zip_directory(tmp_path / "junk.zip")
+
+
 # --- hostile layer sizes, statistics and config fields ----------------------------------------
 
 

@@ -23,7 +23,15 @@ from eval.config import RunConfig
 from eval.figures import success_vs_speed_figure
 from eval.fingerprint import model_digest
 from eval.stats import wilson
-from eval.store import EPISODES, LOCK, RunLock, RunLocked, RunMismatch, read_records
+from eval.store import (
+    EPISODES,
+    LOCK,
+    RunLock,
+    RunLocked,
+    RunMismatch,
+    check_fresh_or_run,
+    read_records,
+)
 from eval.summary import summary_rows
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -349,6 +357,33 @@ def test_an_output_that_is_a_file_or_cannot_be_made_is_a_clear_error(
         for word in words:
             assert word in err, (word, err)
     assert afile.read_text() == "keep me\n"
+
+
+def test_a_non_empty_folder_that_is_no_run_is_refused_and_left_as_it_was(
+    tmp_path, short_scenarios, capsys
+):
+    """A folder of the user's own files (here a summary.md and figures/) is not written into:
+    a run's summary.md, summary.json and figures would replace theirs silently."""
+    out = tmp_path / "notes"
+    (out / "figures").mkdir(parents=True)
+    (out / "summary.md").write_text("my own summary\n")
+    (out / "figures" / "success_vs_speed.png").write_bytes(b"mine")
+    before = sorted(p.relative_to(out) for p in out.rglob("*"))
+    err = refused(short_run(out, short_scenarios[:1]), capsys)
+    assert "--out" in err and str(out) in err and "summary.md" in err and "run.json" in err
+    cfg = RunConfig((), (short_scenarios[0],), episodes=1, out=out, workers=1, progress=False)
+    with pytest.raises(RunMismatch, match="not empty"):  # the library entry point as well
+        execute_run(cfg)
+    assert sorted(p.relative_to(out) for p in out.rglob("*")) == before
+    assert (out / "summary.md").read_text() == "my own summary\n"
+
+
+def test_a_folder_left_by_a_run_killed_before_its_manifest_is_still_a_fresh_run(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / LOCK).write_text("123\n")
+    (out / "run.tmp").write_text("{")
+    check_fresh_or_run(out)  # no error
 
 
 def test_paper_arguments_are_checked_before_anything_runs(tmp_path, capsys):

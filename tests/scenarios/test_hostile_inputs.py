@@ -11,6 +11,7 @@ import copy
 import dataclasses
 import json
 import math
+import os
 import re
 import tracemalloc
 import typing
@@ -20,6 +21,7 @@ from typing import Any
 import pytest
 import yaml
 
+import hetswarm_marl
 from hetswarm_marl.scenarios import (
     AgentSpec,
     Arena,
@@ -459,6 +461,30 @@ def test_odd_documents(tmp_path, text):
     path = tmp_path / "odd.yaml"
     path.write_text(text)
     _expect_error(path, None)
+
+
+def _not_a_file(tmp_path: Path, kind: str) -> Path:
+    path = tmp_path / f"{kind}.yaml"
+    if kind == "directory":
+        path.mkdir()
+    elif kind == "fifo":
+        os.mkfifo(path)  # opened for reading without a writer, it blocks for ever
+    elif kind == "fifo-behind-symlink":
+        os.mkfifo(tmp_path / "pipe")
+        path.symlink_to(tmp_path / "pipe")
+    else:
+        path.symlink_to("/dev/zero")  # endless
+    return path
+
+
+@pytest.mark.parametrize("kind", ["directory", "fifo", "fifo-behind-symlink", "dev-zero"])
+def test_a_path_that_is_not_a_regular_file_is_named_at_once(tmp_path, kind):
+    """Checked on the opened descriptor (no hang on a FIFO, no endless read of a device)."""
+    path = _not_a_file(tmp_path, kind)
+    msg = _expect_error(path, None)
+    assert ("a directory" if kind == "directory" else "not a regular file") in msg
+    with pytest.raises(ValueError, match="not a regular file|a directory"):
+        hetswarm_marl.parallel_env(scenario=str(path))
 
 
 def test_json_nan_is_named(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -113,6 +114,7 @@ def test_resume_of_a_missing_run_is_refused(make, tmp_path, no_training, capsys)
         ("steps: '100'\n", "steps"),
         ("steps: true\n", "steps"),
         ("seed: -1\n", "seed"),
+        ("seed: 4294967296\n", "seed must be an integer in [0, 2**32 - 1]"),  # SB3's limit
         ("max_minutes: .inf\n", "max_minutes"),
         ("env: {time_limit_s: '60'}\n", "env.time_limit_s"),
         ("env: {history: 0}\n", "env.history must be"),
@@ -237,3 +239,17 @@ def test_a_start_refused_at_build_time_leaves_out_as_it_was(existed, tmp_path, m
     code, err = _run(["--out", str(out)], capsys)
     assert code == 2 and "obs_count is missing" in err
     assert out.exists() == existed
+
+
+@pytest.mark.parametrize("kind", ["missing", "directory", "fifo"])
+def test_a_config_path_that_is_no_file_is_named_for_what_it_is(kind, tmp_path, no_training, capsys):
+    """A directory was reported as "does not exist"; a FIFO is refused without blocking."""
+    cfg = tmp_path / "c.yaml"
+    if kind == "directory":
+        cfg.mkdir()
+    elif kind == "fifo":
+        os.mkfifo(cfg)
+    code, err = _run(["--config", str(cfg), "--out", str(tmp_path / "run")], capsys)
+    expected = {"missing": "does not exist", "directory": "a directory", "fifo": "regular file"}
+    assert code == 2 and str(cfg) in err and expected[kind] in err, err
+    assert not (tmp_path / "run").exists()

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
 import minari
 import numpy as np
 import pytest
@@ -13,6 +18,7 @@ from train.collect import main, make_view
 from train.envs import SuiteSampler
 
 TIME_LIMIT = 2.0
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module", params=["rover_0", "drone_0"])
@@ -181,3 +187,42 @@ def test_a_failed_write_leaves_no_stub_and_keeps_other_datasets(collected, monke
 def test_a_missing_dataset_is_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match="no Minari dataset 'ns/none-v0'"):
         load_demonstrations("ns/none-v0", tmp_path, history=1)
+
+
+def _kill_inside_staged(out):
+    """A subprocess that stages a partial dataset in ``out`` and is SIGKILLed there."""
+    code = (
+        "import os, pathlib\n"
+        "from train.collect import staged\n"
+        f"with staged(pathlib.Path({str(out)!r}), 'ns/x-v0') as stage:\n"
+        "    (stage / 'ns').mkdir()\n"
+        "    (stage / 'ns' / 'partial.hdf5').write_text('half')\n"
+        "    os.kill(os.getpid(), 9)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+
+
+def test_a_killed_collection_s_staging_folder_is_removed_by_the_next_one(tmp_path, caplog):
+    """A SIGKILLed collect leaves its staging folder (nothing can run at SIGKILL); the next
+    collection into the same --out removes it, and only it: a live run's staging folder, a
+    look-alike without the lock file and a symlink named like one stay."""
+    out = tmp_path / "datasets"
+    _kill_inside_staged(out)
+    (left,) = out.iterdir()
+    assert left.name.startswith(train.collect.STAGING_PREFIX)
+    alike = out / ".collect-mine"
+    alike.mkdir()
+    (alike / "notes.txt").write_text("keep")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / train.collect.STAGING_LOCK).write_text("")
+    (out / ".collect-link").symlink_to(elsewhere)
+    with train.collect.staged(out, "ns/live-v0") as live:
+        assert train.collect.remove_stale_stages(out) == []  # the live one is held
+        assert live.is_dir() and not left.exists()
+        (live / "ns" / "live-v0").mkdir(parents=True)
+    assert sorted(p.name for p in out.iterdir()) == [".collect-link", ".collect-mine", "ns"]
+    assert (alike / "notes.txt").read_text() == "keep"
+    assert (elsewhere / train.collect.STAGING_LOCK).exists()
+    assert ".collect-mine" in caplog.text

@@ -62,6 +62,27 @@ def test_out_holding_results_is_refused_before_any_episode_runs(tmp_path, monkey
     assert ran == [] and (out / "episodes.jsonl").read_bytes() == before
 
 
+@pytest.mark.parametrize(
+    "extra,named",
+    [
+        (["--episodes", "1000000000"], "--episodes must lie in [1, 100000]"),
+        (["--episodes", "0"], "--episodes must lie in [1, 100000]"),
+        (["--workers", "100000"], "--workers in [1, 256]"),
+        (["--seed", "-1"], "--seed must be >= 0"),
+    ],
+)
+def test_counts_out_of_range_are_refused_before_any_episode_is_built(
+    extra, named, monkeypatch, capsys
+):
+    """--episodes 10**9 built a billion suite scenarios before the first episode (eval's own
+    CLI bounds it); --workers is bounded as eval's is."""
+    monkeypatch.setattr(compare, "run_policy", lambda *a, **k: pytest.fail("ran episodes"))
+    with pytest.raises(SystemExit) as exc:
+        compare.main(extra)
+    assert exc.value.code == 2
+    assert named in capsys.readouterr().err
+
+
 def test_out_that_is_a_file_is_refused_before_any_episode_runs(tmp_path, monkeypatch, capsys):
     ran = []
     monkeypatch.setattr(compare, "run_policy", lambda *a, **k: ran.append(a) or [])

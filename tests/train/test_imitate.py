@@ -160,6 +160,24 @@ def test_imitate_refuses_an_existing_folder_and_a_wrong_learner(datasets, clone,
     assert not other.exists()
 
 
+@pytest.mark.parametrize(
+    "extra,named",
+    [
+        (["--seed", str(2**32)], "--seed must be an integer in [0, 2**32 - 1]"),
+        (["--dagger-seed", str(2**128 - 1), "--rounds", "2"], "dagger.seed + rounds"),
+    ],
+)
+def test_seeds_that_would_fail_after_cloning_are_refused_before(
+    datasets, tmp_path, capsys, extra, named
+):
+    """An SB3 seed past 2**32 (NumPy's global generator) or a rollout seed past 2**128 failed
+    once BC had run and written bc/, with a message naming no flag (and a rerun was refused)."""
+    out = tmp_path / "clone"
+    assert imitate(datasets, out, *extra) == 2
+    assert named in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_a_leader_trail_clone_records_it_and_loads_with_it(datasets, tmp_path):
     """``--leader-trail``: the folder's config says so, the network sees each frame with the
     trail appended, and the loaded policy pushes the trail every env step: its decisions are
