@@ -41,6 +41,18 @@ def test_same_seed_gives_bitwise_identical_200_step_trajectories():
     env_b.close()
 
 
+def test_bodies_parked_from_earlier_layouts_leave_the_physics_unchanged():
+    """Each new obstacle geometry adds a body to the pool, parked when unused; an env whose
+    pool grew over many layouts must step exactly as a fresh one."""
+    grown, fresh = hetswarm_marl.parallel_env(), hetswarm_marl.parallel_env()
+    for seed in range(40):
+        grown.reset(seed=seed)
+    assert len(grown.obstacles.bodies) < sum(map(len, grown.obstacles._pool.values()))
+    assert np.array_equal(_rollout(grown, seed=3), _rollout(fresh, seed=3))
+    grown.close()
+    fresh.close()
+
+
 def test_another_seed_gives_another_layout():
     env = hetswarm_marl.parallel_env()
     env.reset(seed=1)
