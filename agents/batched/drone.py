@@ -14,7 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from agents.batched.rows import checked_batch
+from agents.batched.rows import (
+    checked_batch,
+    checked_batch_size,
+    checked_reset_rows,
+    checked_rows,
+)
 from agents.expert.apf import APFParams
 from agents.expert.columns import DRONE_MATE_COLUMNS, OBSTACLE_COLUMNS, TableColumns
 from agents.expert.expert import ExpertDronePolicy
@@ -33,8 +38,7 @@ class BatchedDronePolicy:
         max_speed_z: float = 0.5,
         dt: float = 1.0 / 48.0,
     ):
-        if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
-            raise ValueError(f"batch_size must be an integer >= 1, got {batch_size!r}")
+        batch_size = checked_batch_size(batch_size)
         self.params = params or APFParams()
         self.size = layout.size
         self.batch_size = batch_size
@@ -63,8 +67,9 @@ class BatchedDronePolicy:
                 "side": np.zeros(n),
             }
             return
+        idx = checked_reset_rows(rows, self.batch_size)
         for name, value in (("ref_dist", np.inf), ("ref_age", 0.0), ("hold", 0.0), ("side", 0.0)):
-            self._state[name][rows] = value
+            self._state[name][idx] = value
 
     @property
     def escaping(self) -> np.ndarray:
@@ -82,10 +87,12 @@ class BatchedDronePolicy:
         """Actions (B, 3) float32 for observations (B, obs_dim); ``episode_start`` (B,) bool
         resets those rows first. ``rows``: an index array; then ``observation`` holds those
         rows only (the others keep their state untouched)."""
+        picked = checked_rows(rows, self.batch_size)
+        rows = None if picked is None else np.array(picked, np.int64)
         n = self.batch_size if rows is None else len(rows)
         obs, starts = checked_batch(observation, self.size, n, episode_start)
         if starts.any():
-            self.reset(starts if rows is None else np.asarray(rows)[starts])
+            self.reset(starts if rows is None else rows[starts])
         if rows is None:
             return self._act(obs.astype(np.float64), self._state).astype(np.float32), state
         part = {k: v[rows] for k, v in self._state.items()}

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from agents.batched.rover_vec import VectorRover, supported
-from agents.batched.rows import PerRowPolicy, checked_batch
+from agents.batched.rows import PerRowPolicy, checked_batch, checked_reset_rows, checked_rows
 from agents.expert.expert import ExpertRoverPolicy
 
 VECTOR_MIN_ROWS = 24
@@ -38,7 +38,8 @@ class _ScalarRows(PerRowPolicy):
         deterministic: bool = True,
         rows: np.ndarray | None = None,
     ) -> tuple[np.ndarray, Any]:
-        idx = range(self.batch_size) if rows is None else [int(i) for i in rows]
+        picked = checked_rows(rows, self.batch_size)
+        idx = range(self.batch_size) if picked is None else picked
         obs, starts = checked_batch(observation, self.size, len(idx), episode_start)
         out = []
         for i, row, start in zip(idx, obs.tolist(), starts.tolist(), strict=True):
@@ -89,7 +90,8 @@ class BatchedRoverPolicy:
         if self._rows is not None:
             self._rows.reset(rows)
             return
-        self._vec.reset(np.arange(self.batch_size)[slice(None) if rows is None else rows])
+        picked = checked_reset_rows(rows, self.batch_size)
+        self._vec.reset(np.arange(self.batch_size) if picked is None else picked)
 
     def predict(
         self,
@@ -104,7 +106,8 @@ class BatchedRoverPolicy:
         rows only (the other rows keep their state untouched)."""
         if self._rows is not None:
             return self._rows.predict(observation, state, episode_start, deterministic, rows)
-        g = np.arange(self.batch_size) if rows is None else np.asarray(rows, np.int64)
+        picked = checked_rows(rows, self.batch_size)
+        g = np.arange(self.batch_size) if picked is None else np.array(picked, np.int64)
         obs, starts = checked_batch(observation, self.size, len(g), episode_start)
         if starts.any():
             self._vec.reset(g[starts])

@@ -8,6 +8,7 @@ from typing import Any
 
 from agents.batched.drone import BatchedDronePolicy
 from agents.batched.rover import BatchedRoverPolicy
+from agents.batched.rows import checked_batch_size
 from agents.expert import make_expert_team
 
 
@@ -22,8 +23,7 @@ def make_batched_expert_team(
     ``obs_layout`` and ``leader_of``: a ``parallel_env`` or a ``vector_env``), for
     ``batch_size`` rows; ``profile``, ``overrides`` and parameter groups as
     ``make_expert_team``. Drones: vectorised; rovers: see ``BatchedRoverPolicy``."""
-    if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
-        raise ValueError(f"batch_size must be an integer >= 1, got {batch_size!r}")
+    batch_size = checked_batch_size(batch_size)
     teams = [make_expert_team(env, profile, overrides, **groups) for _ in range(batch_size)]
     out: dict[str, BatchedDronePolicy | BatchedRoverPolicy] = {}
     for agent in env.possible_agents:

@@ -2,13 +2,40 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import numbers
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium import spaces
 
 if TYPE_CHECKING:
     from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv
+
+
+NUMERIC_KINDS = "biuf"
+"""numpy dtype kinds that are numbers an action or observation may hold: bool, int, float."""
+
+
+def numeric_array(value: Any, what: str) -> np.ndarray:
+    """``value`` as a numpy array of bool, int or float numbers (an object array of such
+    numbers, e.g. Python ints beyond int64, as float64); ``ValueError`` naming ``what``
+    otherwise. Strings, complex numbers and None are refused, not converted (numpy would turn
+    ``"0.5"`` into 0.5 and drop an imaginary part with only a warning)."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # e.g. ragged nested lists
+        raise ValueError(f"{what} is not numeric: {exc}") from exc
+    if arr.dtype.kind == "O" and all(_is_real(x) for x in arr.flat):
+        return arr.astype(np.float64)
+    if arr.dtype.kind not in NUMERIC_KINDS:
+        raise ValueError(
+            f"{what} is not numeric: got dtype {arr.dtype} (bool, int or float numbers only)"
+        )
+    return arr
+
+
+def _is_real(x: Any) -> bool:
+    return isinstance(x, numbers.Real | np.bool_)
 
 
 def validate_actions(
@@ -26,10 +53,7 @@ def validate_actions(
     out = {}
     for a in agents:
         space = action_spaces[a]
-        try:
-            act = np.asarray(actions[a], dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"action of {a!r} is not numeric: {exc}") from exc
+        act = numeric_array(actions[a], f"action of {a!r}").astype(np.float64)
         if act.shape != space.shape:
             raise ValueError(f"action of {a!r} has shape {act.shape}; expected {space.shape}")
         if not np.isfinite(act).all():

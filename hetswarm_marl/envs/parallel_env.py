@@ -61,9 +61,8 @@ class HetSwarmParallelEnv(ParallelEnv):
     }
 
     def __init__(self, config: EnvConfig | None = None, **kwargs: Any):
+        check_config_arg(config, kwargs)
         self.config = config if config is not None else EnvConfig.from_kwargs(**kwargs)
-        if config is not None and kwargs:
-            raise TypeError("pass either an EnvConfig or keyword arguments, not both")
         cfg = self.config
         self.render_mode = cfg.render_mode
         self._source = _scenario_source(cfg)
@@ -113,7 +112,9 @@ class HetSwarmParallelEnv(ParallelEnv):
 
     def leader_of(self, rover: str) -> str:
         """The drone that ``rover`` follows (rover i follows drone i mod n_drones)."""
-        i = self.rover_ids.index(self._check_agent(rover))
+        if self._check_agent(rover) not in self.rover_ids:
+            raise KeyError(f"{rover!r} is no rover (drones lead); rovers are {self.rover_ids}")
+        i = self.rover_ids.index(rover)
         return self.drone_ids[i % len(self.drone_ids)]
 
     def _check_agent(self, agent: str) -> str:
@@ -402,6 +403,18 @@ class HetSwarmParallelEnv(ParallelEnv):
         # at interpreter shutdown pybullet may be gone already
         with contextlib.suppress(Exception):
             self.close()
+
+
+def check_config_arg(config: Any, kwargs: dict[str, Any]) -> None:
+    """``config``: None or an ``EnvConfig``, and not both it and keyword arguments
+    (``TypeError`` otherwise)."""
+    if config is not None and not isinstance(config, EnvConfig):
+        raise TypeError(
+            f"config must be an EnvConfig or None (pass env arguments as keywords, or "
+            f"EnvConfig.from_kwargs(**d) for a dict), got {type(config).__name__}"
+        )
+    if config is not None and kwargs:
+        raise TypeError("pass either an EnvConfig or keyword arguments, not both")
 
 
 def _scenario_source(cfg: EnvConfig) -> ScenarioSpec | GeneratorConfig:

@@ -9,6 +9,9 @@ Policies loaded for deployment hold their decision the same way.
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 
@@ -18,9 +21,7 @@ class ActionRepeat(gym.Wrapper):
 
     def __init__(self, env: gym.Env, repeat: int):
         super().__init__(env)
-        if int(repeat) != repeat or repeat < 1:
-            raise ValueError(f"action repeat must be an integer >= 1, got {repeat}")
-        self.repeat = int(repeat)
+        self.repeat = checked_repeat(repeat)
 
     def step(self, action: np.ndarray):
         total, steps = 0.0, 0
@@ -33,3 +34,12 @@ class ActionRepeat(gym.Wrapper):
         info = dict(info)
         info["env_steps"] = steps
         return obs, total, terminated, truncated, info
+
+
+def checked_repeat(repeat: Any) -> int:
+    """``repeat`` as an int, ``ValueError`` unless a whole number >= 1 (an int, a numpy
+    integer or an integral float; not a bool, a string, NaN or inf)."""
+    ok = isinstance(repeat, int | float | np.integer | np.floating) and not isinstance(repeat, bool)
+    if not ok or not math.isfinite(repeat) or int(repeat) != repeat or repeat < 1:
+        raise ValueError(f"action repeat must be an integer >= 1, got {repeat!r}")
+    return int(repeat)

@@ -20,6 +20,7 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
+from hetswarm_marl.envs.actions import numeric_array
 from hetswarm_marl.envs.infos import termination_reason_name
 
 log = logging.getLogger(__name__)
@@ -64,12 +65,7 @@ class SingleAgentEnv(gym.Env):
         if learner not in agents:
             raise ValueError(f"unknown learner {learner!r}; valid: {agents}")
         others = [a for a in agents if a != learner]
-        missing = sorted(set(others) - set(partners))
-        extra = sorted(set(partners) - set(others))
-        if missing or extra:
-            raise ValueError(
-                f"partners must drive exactly {others}: missing {missing}, unexpected {extra}"
-            )
+        check_partners(partners, others)
         if reward not in REWARD_MODES:
             raise ValueError(f"unknown reward mode {reward!r}; valid: {list(REWARD_MODES)}")
         self.env = env
@@ -84,6 +80,12 @@ class SingleAgentEnv(gym.Env):
         self._sampler_rng = np.random.default_rng()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if isinstance(seed, np.integer):  # as the env takes it (Gymnasium wants an int)
+            seed = int(seed)
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(
+                f"reset() argument options: expected a dict or None, got {type(options).__name__}"
+            )
         super().reset(seed=seed)
         if seed is not None:
             self._sampler_rng = np.random.default_rng([seed, 1])
@@ -99,7 +101,8 @@ class SingleAgentEnv(gym.Env):
     def step(self, action: np.ndarray):
         if not self._obs:
             raise RuntimeError("step() called before reset(); call reset()")
-        actions = {self.learner: np.asarray(action, dtype=np.float32)}
+        act = numeric_array(action, f"action of {self.learner!r}").astype(np.float32)
+        actions = {self.learner: act}
         for agent in self.env.agents:
             if agent != self.learner:
                 actions[agent] = self.partners[agent].predict(self._obs[agent])[0]
@@ -122,3 +125,28 @@ class SingleAgentEnv(gym.Env):
 
     def close(self) -> None:
         self.env.close()
+
+
+def check_partners(partners: Any, others: list[str]) -> None:
+    """``partners``: a mapping of exactly the agents ``others`` to objects with callable
+    ``predict`` and ``reset`` (``PartnerPolicy``); ``ValueError`` / ``TypeError`` naming the
+    agent otherwise."""
+    if not isinstance(partners, Mapping):
+        raise TypeError(
+            f"partners must be a mapping agent -> policy for {others}, got "
+            f"{type(partners).__name__}"
+        )
+    missing = sorted(set(others) - set(partners))
+    extra = sorted(set(partners) - set(others), key=repr)
+    if missing or extra:
+        raise ValueError(
+            f"partners must drive exactly {others}: missing {missing}, unexpected {extra}"
+        )
+    for agent in others:
+        policy = partners[agent]
+        lacks = [m for m in ("predict", "reset") if not callable(getattr(policy, m, None))]
+        if lacks:
+            raise TypeError(
+                f"partner of {agent!r} ({type(policy).__name__}) has no callable "
+                f"{' or '.join(lacks)}; a partner needs predict(obs) and reset()"
+            )

@@ -33,7 +33,8 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from hetswarm_marl.envs.infos import INFO_KEYS, termination_reason_code
-from hetswarm_marl.wrappers.single_agent import REWARD_MODES
+from hetswarm_marl.wrappers.repeat import checked_repeat
+from hetswarm_marl.wrappers.single_agent import REWARD_MODES, check_partners
 
 GOAL = termination_reason_code("goal")
 
@@ -82,16 +83,11 @@ class SingleAgentVecEnv(VecEnv):
         others = [a for a in venv.possible_agents if a != learner]
         if learner not in venv.possible_agents:
             raise ValueError(f"unknown learner {learner!r}; valid: {venv.possible_agents}")
-        if sorted(partners) != sorted(others):
-            raise ValueError(f"partners must drive exactly {others}, got {sorted(partners)}")
+        check_partners(partners, others)
         if reward not in REWARD_MODES:
             raise ValueError(f"unknown reward mode {reward!r}; valid: {list(REWARD_MODES)}")
-        if isinstance(action_repeat, bool) or int(action_repeat) != action_repeat:
-            raise ValueError(f"action repeat must be an integer >= 1, got {action_repeat!r}")
-        if action_repeat < 1:
-            raise ValueError(f"action repeat must be an integer >= 1, got {action_repeat!r}")
         self.venv, self.learner, self.partners = venv, learner, dict(partners)
-        self.reward_mode, self.repeat, self.adapter = reward, int(action_repeat), adapter
+        self.reward_mode, self.repeat, self.adapter = reward, checked_repeat(action_repeat), adapter
         self.scenario_sampler = scenario_sampler
         self.render_mode = None
         n = venv.num_envs

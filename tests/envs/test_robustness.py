@@ -180,3 +180,37 @@ def test_library_writes_nothing_to_stdout():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout == ""
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.array(["0.1", "0.2", "0.3"]),  # numpy would read these as numbers
+        np.array([0.1, 0.0, 0.0], dtype=complex),  # and drop the imaginary part
+        [0.1, None, 0.0],
+    ],
+    ids=["strings", "complex", "none-inside"],
+)
+def test_non_number_actions_are_refused_not_converted(env, bad):
+    before = env.drones[0].read_state()[0]
+    with pytest.raises(ValueError, match=r"action of 'drone_0' is not numeric"):
+        env.step({"drone_0": bad, "rover_0": np.zeros(2)})
+    assert env.drones[0].read_state()[0] == before
+
+
+def test_numbers_of_any_real_kind_are_actions(env):
+    """bool, int, float32, lists of Python numbers (ints past int64 too) are numbers."""
+    for drone in ([True, False, 0], np.zeros(3, np.int64), np.zeros(3, np.float32), [10**30, 0, 0]):
+        env.step({"drone_0": drone, "rover_0": [0.0, 0]})
+
+
+def test_config_argument_must_be_an_envconfig():
+    with pytest.raises(TypeError, match="config must be an EnvConfig.*got dict"):
+        hetswarm_marl.parallel_env(config={"n_drones": 2})
+
+
+def test_leader_of_a_drone_names_it():
+    env = hetswarm_marl.parallel_env()
+    with pytest.raises(KeyError, match="'drone_0' is no rover"):
+        env.leader_of("drone_0")
+    assert env.leader_of("rover_0") == "drone_0"

@@ -170,3 +170,28 @@ def test_a_seed_whose_last_world_is_past_the_seed_range_names_the_rule():
         assert obs["drone_0"].shape[0] == 2
     finally:
         v.close()
+
+
+def test_complex_and_string_actions_are_refused_naming_the_agent(vec):
+    acts = _zeros(vec)
+    acts["drone_1"] = np.zeros((N, 3), complex)  # numpy would drop the imaginary part
+    with pytest.raises(ValueError, match=r"actions\['drone_1'\] is not numeric.*complex"):
+        vec.step(acts)
+    acts = _zeros(vec)
+    acts["rover_0"] = np.full((N, 2), "0.5")  # numpy would read these as 0.5
+    with pytest.raises(ValueError, match=r"actions\['rover_0'\] is not numeric"):
+        vec.step(acts)
+    assert not vec.needs_reset  # refused before any world moved
+
+
+def test_seeds_as_a_numpy_array_are_one_per_world(vec):
+    a, _ = vec.reset(seed=np.arange(5, 5 + N))
+    b, _ = vec.reset(seed=[5, 6, 7])
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    with pytest.raises(ValueError, match="expected an integer seed, got 5.0"):
+        vec.reset(seed=np.arange(5.0, 5.0 + N))
+
+
+def test_config_must_be_an_envconfig():
+    with pytest.raises(TypeError, match="config must be an EnvConfig.*got dict"):
+        hetswarm_marl.vector_env(num_envs=2, config={"n_drones": 2})

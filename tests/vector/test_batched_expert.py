@@ -164,3 +164,66 @@ def test_vector_rover_rows_and_fallback(monkeypatch):
     world = make_batched_expert_team(vec, 3, overrides={"formation.frame": "world"})["rover_0"]
     assert rover.vectorised and not world.vectorised
     vec.close()
+
+
+@pytest.fixture
+def batched_team(rover_mode):
+    """A vector env of 3 worlds, reset, and its batched expert team (rover in both modes)."""
+    vec = hetswarm_marl.vector_env(num_envs=3)
+    obs, _ = vec.reset(seed=0)
+    yield make_batched_expert_team(vec, 3), obs
+    vec.close()
+
+
+@pytest.mark.parametrize("agent", ["drone_0", "rover_0"])
+def test_bad_observations_are_refused_naming_the_rows(batched_team, agent):
+    team, obs = batched_team
+    policy, good = team[agent], obs[agent]
+    for value, row in ((np.nan, 1), (np.inf, 2)):
+        bad = good.copy()
+        bad[row, 0] = value
+        with pytest.raises(
+            ValueError, match=rf"observation contains NaN or inf in row\(s\) \[{row}\]"
+        ):
+            policy.predict(bad)
+    for bad in (good.astype(str), good.astype(complex)):
+        with pytest.raises(ValueError, match="observation is not numeric"):
+            policy.predict(bad)
+    assert np.isfinite(policy.predict(good)[0]).all()  # nothing refused was kept
+
+
+@pytest.mark.parametrize("agent", ["drone_0", "rover_0"])
+def test_bad_rows_and_episode_starts_are_refused(batched_team, agent):
+    team, obs = batched_team
+    policy, good = team[agent], obs[agent]
+    two = good[:2]
+    cases = [
+        (np.array([0, 3]), r"rows \[3\] are outside \[0, 3\)"),
+        (np.array([0, -1]), r"rows \[-1\] are outside"),  # numpy would take the last row
+        (np.array([1, 1]), "rows must be distinct"),
+        (np.array([0.0, 1.0]), "integer row indices"),
+        (np.array([True, True]), "np.flatnonzero"),  # numpy would read it as rows 1 and 1
+    ]
+    for rows, match in cases:
+        with pytest.raises(ValueError, match=match):
+            policy.predict(two, rows=rows)
+    with pytest.raises(ValueError, match=r"episode_start has shape \(2,\); expected \(3,\)"):
+        policy.predict(good, episode_start=np.array([True, False]))
+    with pytest.raises(ValueError, match="episode_start is not numeric"):
+        policy.predict(good, episode_start=np.array(["no", "no", "no"]))
+    with pytest.raises(ValueError, match=r"rows \[5\] are outside"):
+        policy.reset(np.array([5]))
+    with pytest.raises(ValueError, match=r"bool mask must have shape \(3,\)"):
+        policy.reset(np.array([True]))
+    policy.reset(np.array([True, False, True]))
+    assert policy.predict(two, rows=np.array([2, 0]))[0].shape[0] == 2
+
+
+def test_batch_size_is_bounded_and_takes_numpy_integers():
+    env = hetswarm_marl.parallel_env()
+    with pytest.raises(ValueError, match=r"batch_size must be an integer in \[1, 1024\]"):
+        make_batched_expert_team(env, 10**9)  # refused before 10**9 teams are built
+    with pytest.raises(ValueError, match="batch_size must be an integer"):
+        make_batched_expert_team(env, True)
+    team = make_batched_expert_team(env, np.int64(2))
+    assert team["drone_0"].batch_size == team["rover_0"].batch_size == 2

@@ -60,3 +60,17 @@ def test_rollout_crosses_resets_like_the_single_env():
             obs, _ = single.reset()
     single.close()
     env.close()
+
+
+def test_a_missing_group_action_names_the_group():
+    env = _env(n=2)
+    td = env.rand_action(env.reset())
+    del td["rover", "action"]
+    with pytest.raises(KeyError, match=r"no \('rover', 'action'\) entry"):
+        env.step(td)
+    env.close()
+
+
+def test_only_a_vector_env_is_wrapped():
+    with pytest.raises(TypeError, match="must be a hetswarm_marl.vector_env.*HetSwarmParallelEnv"):
+        HetSwarmTorchRLEnv(hetswarm_marl.parallel_env())

@@ -130,3 +130,35 @@ def test_team_at_its_goals_ends_with_is_success_true(open_field):
     assert info["is_success"] is True
     assert hetswarm_marl.termination_reason_name(info["termination_reason"]) == "goal"
     view.close()
+
+
+def test_partners_are_a_mapping_of_policies():
+    env = _env()
+    with pytest.raises(TypeError, match="partners must be a mapping.*got list"):
+        SingleAgentEnv(env, "drone_0", ["rover_0"])
+    with pytest.raises(TypeError, match=r"partner of 'rover_0' \(int\) has no callable predict"):
+        SingleAgentEnv(env, "drone_0", {"rover_0": 3})
+
+
+def test_bad_reset_options_and_learner_actions_are_named(open_field):
+    env = hetswarm_marl.parallel_env(scenario=open_field)
+    view = SingleAgentEnv(env, "drone_0", _zero_partners(env, "drone_0"))
+    with pytest.raises(ValueError, match="reset\\(\\) argument options: expected a dict"):
+        view.reset(seed=0, options=[("scenario", "static")])
+    first, _ = view.reset(seed=np.int64(3))  # a numpy seed, as the env takes it
+    assert np.array_equal(first, env.reset(seed=3)[0]["drone_0"])
+    view.reset(seed=0)
+    for bad in (np.array(["1", "0", "0"]), np.zeros(3, complex)):
+        with pytest.raises(ValueError, match="action of 'drone_0' is not numeric"):
+            view.step(bad)
+    view.step([1, 0, 0])
+    view.close()
+
+
+@pytest.mark.parametrize("repeat", [True, "2", None, float("nan"), float("inf"), 0, 1.5])
+def test_action_repeat_must_be_a_whole_number(repeat):
+    env = _env()
+    view = SingleAgentEnv(env, "drone_0", _zero_partners(env, "drone_0"))
+    with pytest.raises(ValueError, match=f"action repeat must be an integer >= 1, got {repeat!r}"):
+        ActionRepeat(view, repeat)
+    assert ActionRepeat(view, np.int64(2)).repeat == ActionRepeat(view, 2.0).repeat == 2

@@ -86,3 +86,14 @@ def test_lists_and_ints_of_the_right_shape_are_actions(vec):
     a = _step(vec, [[1, 0], [0, 1]])
     b = _step(vec, np.array([[1.0, 0.0], [0.0, 1.0]], np.float32))
     assert a[0].shape == b[0].shape == (N, *vec.observation_space.shape)
+
+
+def test_partners_and_action_repeat_are_checked():
+    venv = hetswarm_marl.vector_env(num_envs=N, scenario="static")
+    with pytest.raises(TypeError, match="partners must be a mapping.*got list"):
+        SingleAgentVecEnv(venv, "rover_0", ["drone_0"])  # its names sort like the agents
+    with pytest.raises(TypeError, match=r"partner of 'drone_0' \(str\) has no callable"):
+        SingleAgentVecEnv(venv, "rover_0", {"drone_0": "expert"})
+    with pytest.raises(ValueError, match="action repeat must be an integer >= 1, got nan"):
+        SingleAgentVecEnv(venv, "rover_0", {"drone_0": _Still(3)}, action_repeat=float("nan"))
+    venv.close()

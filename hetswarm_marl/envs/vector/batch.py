@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from hetswarm_marl.envs.actions import numeric_array
 from hetswarm_marl.envs.vector import exact as ex
 from hetswarm_marl.envs.vector import observe, physics
 from hetswarm_marl.envs.vector import outcome as out_lib
@@ -36,10 +37,7 @@ def validate_actions(
     out = {}
     for a in agents:
         space = env.action_space(a)
-        try:
-            act = np.asarray(actions[a], dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"actions[{a!r}] is not numeric: {exc}") from exc
+        act = numeric_array(actions[a], f"actions[{a!r}]").astype(np.float64)
         if act.shape != (n, *space.shape):
             raise ValueError(
                 f"actions[{a!r}] has shape {act.shape}; expected {(n, *space.shape)} "

@@ -57,7 +57,11 @@ from gymnasium.vector.utils import batch_space
 
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs.infos import INFO_KEYS
-from hetswarm_marl.envs.parallel_env import HetSwarmParallelEnv, resolve_source
+from hetswarm_marl.envs.parallel_env import (
+    HetSwarmParallelEnv,
+    check_config_arg,
+    resolve_source,
+)
 from hetswarm_marl.envs.vector import outcome as out_lib
 from hetswarm_marl.envs.vector.batch import BatchStepper, validate_actions
 from hetswarm_marl.scenarios.generator import GeneratorConfig
@@ -313,8 +317,7 @@ def checked_num_envs(num_envs: Any) -> int:
 def vector_config(config: EnvConfig | None, kwargs: dict[str, Any]) -> EnvConfig:
     """The worlds' config: ``config`` or ``parallel_env`` keyword arguments (not both); no
     ``render_mode``."""
-    if config is not None and kwargs:
-        raise TypeError("pass either an EnvConfig or keyword arguments, not both")
+    check_config_arg(config, kwargs)
     cfg = config if config is not None else EnvConfig.from_kwargs(**kwargs)
     if cfg.render_mode is not None:
         raise ValueError(f"render_mode must be None for vector_env, got {cfg.render_mode!r}")
@@ -336,6 +339,8 @@ def world_seeds(seed: Any, n: int) -> list[int | None]:
     entries (ints or None)."""
     if seed is None:
         return [None] * n
+    if isinstance(seed, np.ndarray) and seed.ndim == 1:  # e.g. np.arange(n): n seeds
+        seed = seed.tolist()
     if isinstance(seed, Sequence) and not isinstance(seed, str | bytes):
         if len(seed) != n:
             raise ValueError(f"reset() argument seed: {len(seed)} seeds for {n} worlds")

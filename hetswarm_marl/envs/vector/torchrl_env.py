@@ -40,6 +40,7 @@ class HetSwarmTorchRLEnv(EnvBase):
     """The worlds of ``vec`` as one batched TorchRL env (see the module docstring)."""
 
     def __init__(self, vec: HetSwarmVectorEnv, device: Any = "cpu"):
+        check_vector_env(vec)
         super().__init__(device=device, batch_size=torch.Size([vec.num_envs]))
         self.vec = vec
         self.group_map = {"drone": list(vec.drone_ids), "rover": list(vec.rover_ids)}
@@ -103,7 +104,13 @@ class HetSwarmTorchRLEnv(EnvBase):
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         actions = {}
         for group, agents in self.group_map.items():
-            act = tensordict.get((group, "action")).detach().cpu().numpy()
+            act = tensordict.get((group, "action"), None)
+            if act is None:
+                raise KeyError(
+                    f"the tensordict has no ({group!r}, 'action') entry: every group "
+                    f"{list(self.group_map)} needs its (N, n_{group}, act_dim) actions"
+                )
+            act = act.detach().cpu().numpy()
             for k, agent in enumerate(agents):
                 actions[agent] = act[:, k]
         obs, rew, term, trunc, infos = self.vec.step(actions)
@@ -157,6 +164,20 @@ class HetSwarmTorchRLEnv(EnvBase):
     def close(self, *, raise_if_closed: bool = True) -> None:
         self.vec.close()
         super().close(raise_if_closed=raise_if_closed)
+
+
+_VECTOR_API = ("num_envs", "possible_agents", "reset", "reset_worlds", "step", "needs_reset")
+
+
+def check_vector_env(vec: Any) -> None:
+    """``TypeError`` unless ``vec`` offers the vector env API this env drives (a
+    ``hetswarm_marl.vector_env`` or ``subproc_vector_env``)."""
+    lacks = [name for name in _VECTOR_API if not hasattr(vec, name)]
+    if lacks:
+        raise TypeError(
+            f"HetSwarmTorchRLEnv argument vec must be a hetswarm_marl.vector_env(...) or "
+            f"subproc_vector_env(...), got {type(vec).__name__} (no {', '.join(lacks)})"
+        )
 
 
 def _flags(shape: tuple[int, ...], device: Any) -> dict[str, Categorical]:
