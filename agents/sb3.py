@@ -780,7 +780,7 @@ def check_stats(stats: Any, cfg: dict, obs_space: Any, where: Path) -> None:
             raise ValueError(
                 f"{where.parent}: {CONFIG_NAME} says observations are normalised "
                 f"(normalize.obs: true) but there is no {where.name}; the model would act on "
-                "raw observations. Convert an older folder with tools/convert_models.py"
+                f"raw observations. {_missing_stats_hint(where)}"
             )
         return
     if bool(stats.norm_obs) != obs_normalised(cfg):
@@ -793,6 +793,18 @@ def check_stats(stats: Any, cfg: dict, obs_space: Any, where: Path) -> None:
             f"{where}: normalisation statistics have shape {np.shape(stats.mean)}, "
             f"expected {obs_space.shape}"
         )
+
+
+def _missing_stats_hint(where: Path) -> str:
+    """What to do about the missing statistics file ``where``: a folder with only the
+    pickle-free ``.npz`` (imitation runs write no ``.pkl``) loads without the pickle opt-in;
+    a folder with only the pickle is converted."""
+    if where.suffix == ".pkl" and where.with_suffix(".npz").is_file():
+        return (
+            f"The folder has {where.with_suffix('.npz').name} and no pickled statistics: load "
+            f"it without allow_pickle / {ALLOW_PICKLE_ENV}=1"
+        )
+    return "Convert an older folder with tools/convert_models.py"
 
 
 def check_config(cfg: dict, agent: str, where: Path) -> None:
@@ -905,10 +917,29 @@ def policy_from_config(
     return compose_residual(base, SB3Policy(model, stats), env.obs_layout(agent), cfg)
 
 
+SAME_ACTIONS_DIGESTS: dict[str, frozenset[str]] = {
+    "4f18c764b37f": frozenset({"e915b7e17a95"}),
+}
+"""Per expert source digest, the digests of earlier sources whose actions on every valid
+observation are the same (the change between them only refuses invalid input): a model
+trained against one of those is current, and loading it does not warn. ``4f18c764b37f``
+refuses NaN, inf and non-numeric observations (which corrupted the rover expert's state);
+the failure and paper-dynamic suites' expert episodes are bit-identical to ``e915b7e17a95``'s.
+"""
+
+
+def expert_is_current(recorded: str) -> bool:
+    """Whether a model trained against the expert source ``recorded`` (a digest) acts on
+    today's expert as it did in training."""
+    now = expert_digest()
+    return recorded == now or recorded in SAME_ACTIONS_DIGESTS.get(now, frozenset())
+
+
 def warn_if_expert_changed(cfg: Mapping[str, Any]) -> None:
-    """Log a warning when the expert's source differs from the one a residual trained on."""
+    """Log a warning when the expert's source differs from the one a residual trained on
+    (beyond changes that keep its actions: ``SAME_ACTIONS_DIGESTS``)."""
     recorded = cfg.get("expert_digest")
-    if recorded and recorded != expert_digest():
+    if recorded and not expert_is_current(str(recorded)):
         log.warning(
             "the expert's source changed since this residual was trained (digest %s, now %s)",
             recorded,

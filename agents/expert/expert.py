@@ -90,9 +90,16 @@ def _starts(layout: Any) -> dict[str, int]:
 
 
 def _rows(observation: np.ndarray) -> np.ndarray:
+    """``observation`` as an array of finite numbers, shape (n,) or (batch, n); ValueError
+    otherwise, before any state is touched (one NaN would corrupt the leader's path and the
+    link state for the rest of the episode)."""
     obs = np.asarray(observation)
     if obs.ndim not in (1, 2):
         raise ValueError(f"expected an observation of shape (n,) or (batch, n), got {obs.shape}")
+    if obs.dtype.kind not in "biuf":
+        raise ValueError(f"observation is not numeric: got dtype {obs.dtype}")
+    if not np.isfinite(obs).all():
+        raise ValueError("observation contains NaN or inf")
     return obs
 
 

@@ -124,6 +124,35 @@ def test_episode_start_resets_like_reset():
         np.testing.assert_array_equal(a.predict(o)[0], b.predict(o)[0])
 
 
+@pytest.mark.parametrize(
+    ("make_policy", "make_obs"),
+    [
+        (lambda: ExpertDronePolicy(DRONE), _drone_obs),
+        (lambda: ExpertRoverPolicy(ROVER), _rover_obs),
+    ],
+)
+@pytest.mark.parametrize("bad", ["nan", "inf", "text"])
+def test_a_bad_observation_is_refused_and_leaves_the_expert_as_it_was(make_policy, make_obs, bad):
+    """NaN used to come back as NaN actions from the drone, and broke the rover for good: its
+    leader path took the NaN and every later call raised IndexError."""
+    rng = np.random.default_rng(4)
+    stream = [make_obs(rng) for _ in range(60)]
+    policy, clean = make_policy(), make_policy()
+    for o in stream[:30]:
+        policy.predict(o)
+        clean.predict(o)
+    obs = stream[30].copy()
+    poisoned = obs.astype(str) if bad == "text" else obs
+    if bad != "text":
+        poisoned[3] = np.nan if bad == "nan" else np.inf
+    with pytest.raises(ValueError, match="NaN or inf" if bad != "text" else "not numeric"):
+        policy.predict(poisoned)
+    with pytest.raises(ValueError, match="NaN or inf" if bad != "text" else "not numeric"):
+        policy.predict(np.stack([obs, poisoned]) if bad != "text" else poisoned[None])
+    for o in stream[30:]:
+        np.testing.assert_array_equal(policy.predict(o)[0], clean.predict(o)[0])
+
+
 def test_batched_observations_give_one_action_per_row():
     rng = np.random.default_rng(3)
     batch = np.stack([_drone_obs(rng) for _ in range(5)])

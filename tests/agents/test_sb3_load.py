@@ -330,8 +330,21 @@ def test_normalised_model_without_statistics_is_refused(model_dirs, env, tmp_pat
     (folder / "vecnormalize.pkl").unlink()
     with pytest.raises(ValueError, match=r"nostats: .*normalize.obs: true.*no vecnormalize.npz"):
         load_policy(folder, env, "rover_0")
-    with pytest.raises(ValueError, match=r"nostats: .*no vecnormalize.pkl"):
+    with pytest.raises(ValueError, match=r"nostats: .*no vecnormalize.pkl.*convert_models"):
         load_policy(folder, env, "rover_0", allow_pickle=True)
+
+
+def test_pickle_opt_in_on_a_folder_without_the_pickle_says_to_drop_it(model_dirs, env, tmp_path):
+    """Imitation runs (and models/replace-drone, replace-rover) write only vecnormalize.npz:
+    the pickle path cannot load them, and the error says to load without the opt-in rather
+    than pointing at tools/convert_models.py, which converts the other way."""
+    folder = _copy(model_dirs["ppo"], tmp_path / "npzonly")
+    (folder / "vecnormalize.pkl").unlink()
+    with pytest.raises(ValueError, match=r"npzonly: .*no vecnormalize.pkl") as err:
+        load_policy(folder, env, "rover_0", allow_pickle=True)
+    assert "without allow_pickle / HETSWARM_ALLOW_PICKLE=1" in str(err.value)
+    assert "convert_models" not in str(err.value)
+    load_policy(folder, env, "rover_0")  # the pickle-free loader reads the .npz
 
 
 @pytest.mark.parametrize("how", ["argument", "environment"])
@@ -689,3 +702,20 @@ def test_a_pickle_that_is_not_vecnormalize_statistics_is_named(tmp_path):
     path.write_bytes(pickle.dumps({"clip_obs": 10.0}))
     with pytest.raises(ValueError, match=r"vecnormalize\.pkl: not the pickle of an SB3 VecNormal"):
         load_pickled_stats(path)
+
+
+@pytest.mark.parametrize(
+    ("recorded", "warns"),
+    [
+        (None, False),
+        ("e915b7e17a95", False),  # the shipped models' expert: same actions, input checks since
+        ("6d1c94913fd4", True),  # an expert before the paper's controller (stale models)
+    ],
+)
+def test_loading_warns_only_when_the_expert_acts_otherwise(recorded, warns, caplog):
+    from agents.sb3 import expert_digest, warn_if_expert_changed
+
+    with caplog.at_level(logging.WARNING, logger="agents.sb3"):
+        warn_if_expert_changed({"expert_digest": recorded} if recorded else {})
+        warn_if_expert_changed({"expert_digest": expert_digest()})
+    assert ("the expert's source changed" in caplog.text) is warns
