@@ -286,7 +286,7 @@ def parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=__doc__,
     )
-    p.add_argument("--config", required=True, help="a python -m train config (see above)")
+    p.add_argument("--config", required=True, help="a python -m train config (see below)")
     p.add_argument("--out", required=True, help="new run directory")
     p.add_argument("--episodes", type=int, default=40, help="teacher rollouts of stage bc")
     p.add_argument("--rounds", type=int, default=4, help="DAgger rounds")
