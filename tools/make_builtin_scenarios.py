@@ -1,5 +1,8 @@
-"""Regenerate the builtin scenario files: python tools/make_builtin_scenarios.py"""
+"""Regenerate the builtin scenario files: python tools/make_builtin_scenarios.py [--check]"""
 
+import argparse
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -28,10 +31,36 @@ CASES = {
     "failure-crossing": ("failure", {"speed_ratio": 2.0, "route_y": (0.0, 0.0)}, 7),
 }
 
-for name, (family, overrides, seed) in CASES.items():
-    spec = generate_scenario(
-        family_config(family, **overrides), np.random.default_rng(seed), name=name
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="write nothing; exit 1 if a shipped file differs from what the generator draws",
     )
-    validate_scenario(spec, name)
-    save_scenario(spec, OUT / f"{name}.yaml")
-    print(name, len(spec.obstacles), "obstacles,", sum(o.moving for o in spec.obstacles), "moving")
+    args = parser.parse_args()
+    stale = []
+    for name, (family, overrides, seed) in CASES.items():
+        spec = generate_scenario(
+            family_config(family, **overrides), np.random.default_rng(seed), name=name
+        )
+        validate_scenario(spec, name)
+        path = OUT / f"{name}.yaml"
+        if args.check:
+            with tempfile.TemporaryDirectory() as tmp:
+                drawn = Path(tmp) / path.name
+                save_scenario(spec, drawn)
+                if drawn.read_bytes() != path.read_bytes():
+                    stale.append(name)
+            continue
+        save_scenario(spec, path)
+        n_moving = sum(o.moving for o in spec.obstacles)
+        print(name, len(spec.obstacles), "obstacles,", n_moving, "moving")
+    if stale:
+        print("differ from the generator:", ", ".join(stale))
+    return 1 if stale else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -60,7 +60,8 @@ Arguments (``EnvConfig``)
     scenario: family ("static", "dynamic" (default), "failure": a new layout per reset), a
     builtin name, a YAML/JSON file, a ``ScenarioSpec`` or a ``GeneratorConfig``;
     n_drones, n_rovers; action_mode; render_mode (None, "rgb_array", "human" -- needs a display);
-    link_break_m; sim, drone, rover, obs, reward (dataclasses or dicts).
+    link_break_m; max_cycles (cap on steps per episode, below the scenario's time limit;
+    PettingZoo's name); sim, drone, rover, obs, reward (dataclasses or dicts).
 
 Vector version
     ``hetswarm_marl.vector_env(num_envs=N, **arguments above)``: N worlds in one process,
@@ -71,10 +72,10 @@ Vector version
 
 Version history
     v0: first release.
-    v0 (package 0.2): infos are numeric with fixed keys (integer codes for termination reason
+    v0 (update 1): infos are numeric with fixed keys (integer codes for termination reason
         and collision kind, sentinels with validity flags); vehicle bodies are built from their
         parameters; arguments and scenario files are validated for type, finiteness and range.
-    v0 (package 0.2, issue 14): ``vector_env``, the batched N-world version (same numerics).
+    v0 (update 2): ``vector_env``, the batched N-world version (same numerics).
 """
 
 from __future__ import annotations
