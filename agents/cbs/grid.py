@@ -21,7 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hetswarm_marl.scenarios.spec import Arena, ObstacleSpec, ScenarioSpec
+from hetswarm_marl.scenarios.spec import (
+    MAX_SIZE_M,
+    Arena,
+    ObstacleSpec,
+    ScenarioSpec,
+    check_range,
+)
 
 MIN_RESOLUTION_M = 0.02
 """Finest cell edge accepted (m): the vehicles are 0.12-0.44 m across."""
@@ -34,6 +40,12 @@ ROVER_RADIUS_M = 0.222
 """Default rover body radius (m): half the diagonal of the 0.36 m x 0.26 m chassis."""
 DRONE_RADIUS_M = 0.06
 """Default drone collision radius (m)."""
+
+
+LENGTHS = ("margin", "air_margin", "boundary_margin", "rover_radius", "drone_radius", "z_min")
+LENGTHS += ("z_max", "z_step")
+"""``GridParams`` lengths, each in [0, ``MAX_SIZE_M``] (a scenario's largest size, m): beyond,
+the rasterisation's cell counts overflow."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +89,10 @@ class GridParams:
             raise ValueError(
                 f"GridParams.z_step must be a finite spacing >= {MIN_Z_STEP_M} m, got {self.z_step}"
             )
+        for name in ("resolution", *LENGTHS):
+            value = getattr(self, name)
+            if value is not None:
+                check_range(value, "GridParams ", name, 0.0, MAX_SIZE_M)
 
     def inflation(self, layer: str) -> float:
         """Distance obstacles are grown by on ``layer`` ("ground" or "air"): radius + margin (m)."""

@@ -25,8 +25,17 @@ from agents.cbs.conflicts import Conflict, at, disc, find_conflicts
 from agents.cbs.errors import PlanningBudgetError, PlanningError
 from agents.cbs.graph import CONNECTIVITY_2D, CONNECTIVITY_3D, GridGraph
 from agents.cbs.grid import OccupancyGrid
+from hetswarm_marl.scenarios.spec import is_integer, short_repr
 
 log = logging.getLogger(__name__)
+
+
+MAX_NODES = 1_000_000
+"""Largest ``CBSParams.max_nodes`` (the default is 2,000)."""
+MAX_EXPANSIONS = 100_000_000
+"""Largest ``CBSParams.max_expansions`` (the default is 300,000)."""
+MAX_TIME_BUDGET_S = 3600.0
+"""Largest ``CBSParams.time_budget_s``: the search is bounded in time whatever the caps."""
 
 
 @dataclass(frozen=True)
@@ -67,11 +76,17 @@ class CBSParams:
             raise ValueError(f"CBSParams.separation_m must be >= 0, got {self.separation_m}")
         if self.wait_cost_m is not None and not self.wait_cost_m >= 0:
             raise ValueError(f"CBSParams.wait_cost_m must be >= 0, got {self.wait_cost_m}")
-        for name in ("max_nodes", "max_expansions"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"CBSParams.{name} must be >= 1, got {getattr(self, name)}")
-        if not self.time_budget_s >= 0:
-            raise ValueError(f"CBSParams.time_budget_s must be >= 0, got {self.time_budget_s}")
+        for name, top in (("max_nodes", MAX_NODES), ("max_expansions", MAX_EXPANSIONS)):
+            value = getattr(self, name)
+            if not is_integer(value) or not 1 <= value <= top:
+                raise ValueError(
+                    f"CBSParams.{name} must be an integer in [1, {top:,}], got {short_repr(value)}"
+                )
+        if not 0 <= self.time_budget_s <= MAX_TIME_BUDGET_S:
+            raise ValueError(
+                f"CBSParams.time_budget_s must be in [0, {MAX_TIME_BUDGET_S:g}] s, "
+                f"got {short_repr(self.time_budget_s)}"
+            )
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,10 @@ from agents.cbs.profiles import resolve_profile
 from agents.cbs.tracker import CBSPolicy
 from hetswarm_marl.config import EnvConfig
 from hetswarm_marl.envs.layout import ObsLayout, drone_layout, rover_layout
+from hetswarm_marl.envs.parallel_env import validate_for_config
 from hetswarm_marl.scenarios.builtin import builtin_names, load_builtin
 from hetswarm_marl.scenarios.loader import load_scenario
-from hetswarm_marl.scenarios.spec import ScenarioSpec
+from hetswarm_marl.scenarios.spec import ScenarioSpec, short_repr
 from hetswarm_marl.scenarios.team import expand_team
 
 
@@ -66,6 +67,9 @@ def _resolve(env: Any, cfg: EnvConfig, scenario) -> ScenarioSpec:
     if scenario is None:
         scenario = getattr(env, "scenario", None) or cfg.scenario
     if isinstance(scenario, ScenarioSpec):
+        # the same checks as the env's: the grids would take NaN or inf silently
+        label = f"make_cbs_team argument 'scenario' (scenario {short_repr(scenario.name)})"
+        validate_for_config(scenario, cfg, label)
         return scenario
     if isinstance(scenario, str | Path):
         name = str(scenario)

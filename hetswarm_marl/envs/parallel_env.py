@@ -213,16 +213,10 @@ class HetSwarmParallelEnv(ParallelEnv):
         else:
             spec = expand_team(src, cfg.n_drones, cfg.n_rovers)
             # starts and goals need room for this env's vehicles, which may exceed the default
-            radius = max(
-                DEFAULT_START_CLEARANCE_M, cfg.rover.body_radius, cfg.drone.collision_radius
-            )
             drone_r, rover_r = cfg.drone.collision_radius, cfg.rover.body_radius
             bigger = drone_r > DRONE_RADIUS_M or rover_r > ROVER_RADIUS_M
-            if spec is not src or radius > DEFAULT_START_CLEARANCE_M or bigger:
-                label = f"scenario {short_repr(spec.name)}"
-                validate_scenario(
-                    spec, label, body_radius=radius, drone_radius=drone_r, rover_radius=rover_r
-                )
+            if spec is not src or _start_clearance(cfg) > DEFAULT_START_CLEARANCE_M or bigger:
+                validate_for_config(spec, cfg, f"scenario {short_repr(spec.name)}")
         self.check_fits(spec, f"scenario {short_repr(spec.name)}")
         return spec
 
@@ -403,6 +397,23 @@ class HetSwarmParallelEnv(ParallelEnv):
         # at interpreter shutdown pybullet may be gone already
         with contextlib.suppress(Exception):
             self.close()
+
+
+def _start_clearance(cfg: EnvConfig) -> float:
+    """Clearance every start and goal needs from obstacles for this config's vehicles (m)."""
+    return max(DEFAULT_START_CLEARANCE_M, cfg.rover.body_radius, cfg.drone.collision_radius)
+
+
+def validate_for_config(spec: ScenarioSpec, cfg: EnvConfig, label: str) -> None:
+    """``validate_scenario`` with the clearances and footprints of ``cfg``'s vehicles (what an
+    env of ``cfg`` checks a team-fitted scenario with)."""
+    validate_scenario(
+        spec,
+        label,
+        body_radius=_start_clearance(cfg),
+        drone_radius=cfg.drone.collision_radius,
+        rover_radius=cfg.rover.body_radius,
+    )
 
 
 def check_config_arg(config: Any, kwargs: dict[str, Any]) -> None:

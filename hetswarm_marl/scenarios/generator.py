@@ -21,10 +21,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from hetswarm_marl.scenarios.spec import (
+    LOW_HEIGHT_M,
     MAX_SIZE_M,
     MAX_SPEED_MPS,
     MAX_SPEED_RATIO,
     MAX_TIME_S,
+    TALL_HEIGHT_M,
     AgentSpec,
     Arena,
     ObstacleSpec,
@@ -111,6 +113,11 @@ class GeneratorConfig:
                 "wide)"
             )
         check_range(self.flight_height_m, owner, "flight_height_m", 0.2, a.z_max, hi_open=True)
+        # generated obstacles have the default heights: validate_scenario's rules for them
+        lo, hi = LOW_HEIGHT_M + 0.3, TALL_HEIGHT_M - 0.2
+        check_range(
+            self.flight_height_m, owner, "flight_height_m", lo, hi, lo_open=True, hi_open=True
+        )
         span = a.y_max - a.y_min
         check_range(self.rover_offset_m, owner, "rover_offset_m", -span, span)
         if self.route_y is not None:

@@ -28,7 +28,9 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
-from hetswarm_marl.sim.motion import MOTION_KINDS, Motion
+import numpy as np
+
+from hetswarm_marl.sim.motion import MAX_MOTION_POINTS, MOTION_KINDS, Motion
 
 OBSTACLE_KINDS = ("tall", "low")
 OBSTACLE_SHAPES = ("cylinder", "box")
@@ -50,10 +52,14 @@ MAX_YAW_RAD = 2 * math.pi
 MAX_NAME_CHARS = 200
 MAX_AGENTS = 64
 MAX_OBSTACLES = 1000
-MAX_MOTION_POINTS = 256
 MIN_MOTION_LENGTH_M = 1e-3
 """Smallest circular-motion radius, and smallest non-zero linear or waypoint segment (m): the
 motion divides by it, and a sub-millimetre one is a typo (a subnormal one overflows to inf)."""
+
+TALL_HEIGHT_M = 2.5
+"""Default height of a tall obstacle (m): the flight height must stay 0.2 m below it."""
+LOW_HEIGHT_M = 0.3
+"""Default height of a low obstacle (m): the flight height must stay 0.3 m above it."""
 
 DRONE_RADIUS_M = 0.06
 """Footprint radius of the default drone (``QuadrotorParams.collision_radius``, m)."""
@@ -110,7 +116,7 @@ class ObstacleSpec:
     def height_m(self) -> float:
         if self.height is not None:
             return self.height
-        return 2.5 if self.kind == "tall" else 0.3
+        return TALL_HEIGHT_M if self.kind == "tall" else LOW_HEIGHT_M
 
     @property
     def bounding_radius(self) -> float:
@@ -130,9 +136,9 @@ class ScenarioSpec:
     ``goal_tolerance_m``: planar distance at which an agent counts as arrived."""
 
     name: str
-    drones: tuple[AgentSpec, ...]
-    rovers: tuple[AgentSpec, ...]
-    obstacles: tuple[ObstacleSpec, ...] = ()
+    drones: tuple[AgentSpec, ...] = field(metadata={"max_items": MAX_AGENTS})
+    rovers: tuple[AgentSpec, ...] = field(metadata={"max_items": MAX_AGENTS})
+    obstacles: tuple[ObstacleSpec, ...] = field(default=(), metadata={"max_items": MAX_OBSTACLES})
     arena: Arena = field(default_factory=Arena)
     flight_height_m: float = 1.0
     time_limit_s: float = 60.0
@@ -406,17 +412,44 @@ def _validate_obstacle(
             "a low obstacle must stay 0.3 m below the flight height",
         )
     _validate_motion(ob.motion, source, f"{where}.motion")
-    for group, agents in (("drones", spec.drones), ("rovers", spec.rovers)):
-        if group == "drones" and ob.kind == "low":
-            continue
-        for i, ag in enumerate(agents):
-            for key in ("start", "goal"):
-                _check(
-                    swept_clearance(ob, getattr(ag, key)) > body_radius,
-                    source,
-                    where,
-                    f"overlaps {group}[{i}].{key} (needs {body_radius} m clearance)",
-                )
+    points = [
+        (f"{group}[{i}].{key}", getattr(ag, key))
+        for group, agents in (("drones", spec.drones), ("rovers", spec.rovers))
+        if not (group == "drones" and ob.kind == "low")
+        for i, ag in enumerate(agents)
+        for key in ("start", "goal")
+    ]
+    near = _near_sweep(ob, [xy for _, xy in points], body_radius + CLEARANCE_SCREEN_M)
+    for (label, xy), maybe in zip(points, near, strict=True):
+        if maybe:  # the exact check decides; the screen only skips points clearly clear
+            _check(
+                swept_clearance(ob, xy) > body_radius,
+                source,
+                where,
+                f"overlaps {label} (needs {body_radius} m clearance)",
+            )
+
+
+CLEARANCE_SCREEN_M = 1e-6
+"""Margin of the vectorised screen of ``_near_sweep`` over its rounding (~1e-12 m here)."""
+
+
+def _near_sweep(ob: ObstacleSpec, xys: list[tuple[float, float]], clearance: float) -> np.ndarray:
+    """Which points may lie within ``clearance`` of the obstacle's sweep (``swept_clearance``
+    of all of them at once, in numpy: the pure-Python one costs obstacles x agents x motion
+    points segment tests)."""
+    if not xys:
+        return np.zeros(0, bool)
+    sweep = np.asarray(ob.motion.swept_points(ob.position), float)
+    a, b = (sweep[:-1], sweep[1:]) if len(sweep) > 1 else (sweep, sweep)
+    ab = b - a
+    denom = np.einsum("ij,ij->i", ab, ab)
+    ap = np.asarray(xys, float)[:, None, :] - a[None, :, :]
+    safe = np.where(denom > 0, denom, 1.0)
+    f = np.where(denom > 0, np.clip(np.einsum("psj,sj->ps", ap, ab) / safe, 0.0, 1.0), 0.0)
+    gap = ap - f[..., None] * ab[None, :, :]
+    dist = np.hypot(gap[..., 0], gap[..., 1]).min(axis=1)
+    return dist - ob.bounding_radius <= clearance
 
 
 def _validate_motion(m: Motion, source: str, where: str) -> None:
@@ -559,11 +592,18 @@ def check_fields(obj: Any, owner: str = "", prefix: str = "") -> None:
     at most ``MAX_TEXT_CHARS``; ``bool`` fields take bools only; ``X | None`` also takes None;
     ``tuple[...]`` fields take tuples of the given length (or any length for ``tuple[X, ...]``)
     whose items are checked in turn; ``dict[K, V]`` fields take dicts; dataclass-typed fields take
-    instances of that class and are checked field by field. Errors are ``ValueError``
+    instances of that class and are checked field by field. A field whose metadata has
+    ``max_items`` takes at most that many items, counted before any item is checked (so a
+    huge tuple fails at once). Errors are ``ValueError``
     ``"{owner}field '{prefix}.{name}': ..."``; call it first thing in ``__post_init__``.
     """
+    limits = _field_limits(type(obj))
     for name, tp in _field_types(type(obj)).items():
-        check_value(getattr(obj, name), tp, f"{prefix}.{name}" if prefix else name, owner)
+        value, where = getattr(obj, name), f"{prefix}.{name}" if prefix else name
+        limit = limits.get(name)
+        if limit is not None and isinstance(value, tuple | list) and len(value) > limit:
+            raise ValueError(f"{owner}field '{where}': {len(value)} items; at most {limit}")
+        check_value(value, tp, where, owner)
 
 
 def check_value(value: Any, tp: Any, where: str, owner: str = "") -> None:
@@ -682,6 +722,16 @@ def _dict_problem(value: Any, args: tuple, where: str, owner: str) -> str | None
             key = k if isinstance(k, str) and len(k) <= REPR_CHARS else f"[{short_repr(k)}]"
             check_value(v, args[1], f"{where}.{key}", owner)
     return None
+
+
+@functools.cache
+def _field_limits(cls: type) -> dict[str, int]:
+    """``max_items`` of ``cls``'s dataclass fields that declare one in their metadata."""
+    return {
+        f.name: f.metadata["max_items"]
+        for f in dataclasses.fields(cls)
+        if "max_items" in f.metadata
+    }
 
 
 @functools.cache

@@ -6,9 +6,11 @@ Positions are planar (x, y) in metres, world frame; ``t`` is simulated seconds s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 MOTION_KINDS = ("static", "linear", "circular", "waypoints")
+MAX_MOTION_POINTS = 256
+"""Most points a motion may have (a field limit that value checks read before the items)."""
 
 
 @dataclass(frozen=True)
@@ -26,7 +28,9 @@ class Motion:
     kind: str = "static"
     speed: float = 0.0
     phase_s: float = 0.0
-    points: tuple[tuple[float, float], ...] = ()
+    points: tuple[tuple[float, float], ...] = field(
+        default=(), metadata={"max_items": MAX_MOTION_POINTS}
+    )
     radius: float = 0.0
 
     def position_at(self, base: tuple[float, float], t: float) -> tuple[float, float]:

@@ -170,7 +170,7 @@ def test_unreachable_goal_is_reported_fast():
         plan_cbs(
             _grid(occ, 0.1),
             [AgentTask("drone_0", (1.0, 3.0), (9.0, 3.0))],
-            CBSParams(max_expansions=50, time_budget_s=1e9),
+            CBSParams(max_expansions=50, time_budget_s=3600.0),
         )
     assert not isinstance(caught.value, PlanningBudgetError)
     # a diagonal gap between two blocks is not passable without corner cutting
@@ -190,7 +190,7 @@ def test_impossible_swap_stops_at_the_node_budget_instead_of_hanging():
     occ[:, 1] = False  # a corridor without any pocket: two agents can never pass
     tasks = [AgentTask("a", (0.5, 1.5), (5.5, 1.5)), AgentTask("b", (5.5, 1.5), (0.5, 1.5))]
     with pytest.raises(PlanningBudgetError, match=r"after 200 constraint-tree nodes"):
-        plan_cbs(_grid(occ), tasks, CBSParams(max_nodes=200, time_budget_s=1e9))
+        plan_cbs(_grid(occ), tasks, CBSParams(max_nodes=200, time_budget_s=3600.0))
     with pytest.raises(PlanningBudgetError, match="time_budget_s=0.0"):
         plan_cbs(_grid(occ), tasks, CBSParams(time_budget_s=0.0))
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
+import re
 
 import numpy as np
 import pytest
@@ -14,6 +16,7 @@ from agents.cbs.bench import clearance
 from agents.cbs.profiles import PROFILES, parameter_names, parse_override, resolve_profile
 from agents.cbs.team import TeamParams
 from hetswarm_marl.config import EnvConfig
+from hetswarm_marl.scenarios import AgentSpec, ObstacleSpec
 from hetswarm_marl.scenarios.builtin import load_builtin
 
 STATIC_A = load_builtin("paper-static-a")
@@ -171,3 +174,61 @@ def test_paper_profile_plans_two_rovers_and_explains_a_failed_fallback():
     text = str(exc.value)
     assert "unreachable" in text and "obstacle margin 0.53 m" in text, text
     assert "smallest margin, 0.08 m" in text and "starts are 0.50 m apart" in text, text
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "field"),
+    [
+        ("grid.resolution", "1e308", "resolution"),
+        ("grid.margin", "1e308", "margin"),
+        ("grid.rover_radius", "1e308", "rover_radius"),
+        ("grid.z_min", "-1e308", "z_min"),
+        ("grid.z_max", "1e308", "z_max"),
+        ("grid.z_step", "1e308", "z_step"),
+        ("cbs.max_nodes", str(10**24), "max_nodes"),
+        ("cbs.max_expansions", str(10**24), "max_expansions"),
+        ("cbs.time_budget_s", "1e308", "time_budget_s"),
+    ],
+)
+def test_huge_overrides_are_refused_naming_the_parameter(name, value, field):
+    """Before: accepted, then an OverflowError while rasterising (grid sizes) or a search
+    with no bound (a search budget of 1e308 s and 10**24 nodes)."""
+    with pytest.raises(ValueError, match=f"CBS profile 'default' with {name}=.*{field}"):
+        resolve_profile("default", {name: value})
+    with pytest.raises(ValueError, match=field):
+        make_cbs_team(EnvConfig(scenario=STATIC_A), STATIC_A, overrides={name: value})
+
+
+def test_inf_time_budget_is_refused():
+    from agents.cbs import CBSParams
+
+    for value in (math.inf, math.nan, -1.0):
+        with pytest.raises(ValueError, match="CBSParams.time_budget_s"):
+            CBSParams(time_budget_s=value)
+
+
+def _with_obstacle(spec, obstacle):
+    return dataclasses.replace(spec, obstacles=(obstacle,))
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        (lambda s: _with_obstacle(s, ObstacleSpec("tall", (math.nan, 2.0))), "obstacles[0]"),
+        (
+            lambda s: dataclasses.replace(s, drones=(AgentSpec((math.inf, 0.0), (9.0, 0.0)),)),
+            "drones[0].start[0]",
+        ),
+        (lambda s: _with_obstacle(s, ObstacleSpec("tall", s.drones[0].start)), "obstacles[0]"),
+        (lambda s: dataclasses.replace(s, obstacles=list(s.obstacles)), "obstacles"),
+    ],
+    ids=["nan-obstacle", "inf-start", "obstacle-on-start", "list-of-obstacles"],
+)
+def test_make_cbs_team_validates_a_scenario_built_in_python(change, field):
+    """Before: a NaN obstacle was silently left out of the grids, an inf start raised an
+    OverflowError while rasterising, a list of obstacles was planned around."""
+    spec = change(STATIC_A)
+    with pytest.raises(
+        ValueError, match=rf"make_cbs_team argument 'scenario'.*'{re.escape(field)}"
+    ):
+        make_cbs_team(EnvConfig(scenario=STATIC_A), spec)

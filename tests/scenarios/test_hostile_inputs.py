@@ -624,3 +624,125 @@ def test_get_suite_rejects_bad_arguments(kwargs, field):
     args = {"name": "smoke", "episodes": 1, **kwargs}
     with pytest.raises(ValueError, match=field):
         get_suite(**args)
+
+
+# ------------------------------------------------------------ sizes of specs built in Python
+def _small_spec(**kwargs: Any) -> ScenarioSpec:
+    fields = {
+        "name": "py",
+        "drones": (AgentSpec((1.0, 0.0), (9.0, 0.0)),),
+        "rovers": (AgentSpec((1.0, -1.0), (9.0, -1.0)),),
+    }
+    return ScenarioSpec(**{**fields, **kwargs})
+
+
+def _count_checks(monkeypatch) -> list[int]:
+    """Count the value checks ``validate_scenario`` makes (one per field or item)."""
+    from hetswarm_marl.scenarios import spec as spec_module
+
+    calls = [0]
+    original = spec_module.check_value
+
+    def counting(*args, **kwargs):
+        calls[0] += 1
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(spec_module, "check_value", counting)
+    return calls
+
+
+@pytest.mark.parametrize(
+    "make,field",
+    [
+        (lambda: _small_spec(obstacles=(ObstacleSpec("tall", (5.0, 2.0)),) * 5000), "obstacles"),
+        (lambda: _small_spec(drones=(AgentSpec((1.0, 0.0), (9.0, 0.0)),) * 5000), "drones"),
+        (
+            lambda: _small_spec(
+                obstacles=(
+                    ObstacleSpec(
+                        "tall",
+                        (5.0, 2.0),
+                        motion=Motion("waypoints", 0.1, points=((5.0, 2.0), (6.0, 2.0)) * 2500),
+                    ),
+                )
+                * 2
+            ),
+            "obstacles[0].motion.points",
+        ),
+    ],
+    ids=["obstacles", "drones", "motion-points"],
+)
+def test_oversized_python_tuples_are_counted_before_their_items(monkeypatch, make, field):
+    spec = make()
+    calls = _count_checks(monkeypatch)
+    for run in (
+        lambda: validate_scenario(spec, "my-spec"),
+        lambda: hetswarm_marl.parallel_env(scenario=spec),
+    ):
+        with pytest.raises(
+            ValueError, match=rf"[.']{re.escape(field)}': \d+ items; at most"
+        ) as err:
+            run()
+        assert len(str(err.value)) <= MAX_MESSAGE_CHARS
+    assert calls[0] < 1000  # before: a check per item (100,000 obstacles: ~11 s)
+
+
+def test_obstacle_clearance_is_screened_in_one_pass(monkeypatch):
+    """Obstacles far from every start and goal need no per-point exact clearance test (it
+    cost obstacles x agents x motion points segment tests: minutes for a spec in limits)."""
+    from hetswarm_marl.scenarios import spec as spec_module
+
+    loop = tuple((5.0 + 0.5 * (k % 2), 1.0 + 0.005 * k) for k in range(200))
+    obstacles = tuple(
+        ObstacleSpec("tall", (5.0, 1.0), radius=0.01, motion=Motion("waypoints", 0.1, points=loop))
+        for _ in range(50)
+    )
+    exact = [0]
+    original = spec_module.swept_clearance
+
+    def counting(*args):
+        exact[0] += 1
+        return original(*args)
+
+    monkeypatch.setattr(spec_module, "swept_clearance", counting)
+    validate_scenario(_small_spec(obstacles=obstacles), "my-spec")
+    assert exact[0] == 0
+
+
+@pytest.mark.parametrize("kind", ["static", "waypoints"])
+@pytest.mark.parametrize("offset,ok", [(0.0, False), (-1e-9, False), (1e-9, True)])
+def test_obstacle_clearance_boundary_is_decided_exactly(kind, offset, ok):
+    # a cylinder of radius 0.2 whose surface is 0.3 m (+ offset) from drone_0's start
+    x = 1.0 + 0.5 + offset
+    motion = Motion()
+    if kind == "waypoints":
+        motion = Motion("waypoints", 0.1, points=((x, 0.0), (x, 2.0), (x + 1.0, 2.0)))
+    spec = _small_spec(obstacles=(ObstacleSpec("tall", (x, 0.0), radius=0.2, motion=motion),))
+    if ok:
+        validate_scenario(spec, "my-spec")
+    else:
+        with pytest.raises(ValueError, match=r"'obstacles\[0\]': overlaps drones\[0\]\.start"):
+            validate_scenario(spec, "my-spec")
+
+
+@pytest.mark.parametrize("height", [0.25, 0.6, 2.3, 2.45])
+def test_generator_flight_height_fits_the_obstacle_heights(height):
+    """Generated obstacles have the default heights (low 0.3 m, tall 2.5 m): a flight height
+    that validate_scenario refuses for them is refused by the config (before: accepted, and the
+    env ran scenarios with low obstacles above the drone or tall ones below it)."""
+    with pytest.raises(ValueError, match=r"GeneratorConfig field 'flight_height_m'"):
+        GeneratorConfig(flight_height_m=height)
+    with pytest.raises(ValueError, match=r"'flight_height_m'"):
+        hetswarm_marl.parallel_env(scenario=GeneratorConfig(flight_height_m=height))
+
+
+@pytest.mark.parametrize("family", ["static", "dynamic", "failure"])
+@pytest.mark.parametrize("height", [0.61, 2.29])
+def test_generator_flight_heights_inside_the_range_give_valid_scenarios(family, height):
+    import numpy as np
+
+    from hetswarm_marl.scenarios import family_config, generate_scenario
+
+    cfg = family_config(family, flight_height_m=height)
+    for seed in range(3):
+        validate_scenario(generate_scenario(cfg, np.random.default_rng(seed)), "generated")
