@@ -34,14 +34,17 @@ from hetswarm_marl.scenarios.spec import (
     check_arena,
     check_fields,
     check_range,
+    polyline_distance,
     short_repr,
-    swept_clearance,
     swept_gap,
 )
 from hetswarm_marl.scenarios.team import expand_team
 from hetswarm_marl.sim.motion import Motion
 
 RADII_M = (0.15, 0.2, 0.25)
+_RADII = np.array(RADII_M)
+"""``RADII_M`` as the array ``rng.choice`` makes of it (the same draws, without converting
+the tuple on every call)."""
 FAMILIES = ("static", "dynamic", "failure")
 MAX_GENERATED_OBSTACLES = 500
 """Most tall (and most low) obstacles a generated field may ask for."""
@@ -146,18 +149,19 @@ def generate_scenario(
         ScenarioSpec(name=label, drones=(drone,), rovers=(rover,), arena=a), n_drones, n_rovers
     )
     keep_clear = [pt for ag in team.drones + team.rovers for pt in (ag.start, ag.goal)]
-    obstacles: list[ObstacleSpec] = []
+    placed = _Placed(cfg.min_gap_m)
     movers = _moving_plan(cfg)
     if cfg.family == "failure":
-        obstacles.append(_crossing(cfg, rng, drone, fast=True))
+        placed.add(_crossing(cfg, rng, drone, fast=True))
     for kind, n in (("tall", cfg.n_tall), ("low", cfg.n_low)):
         for _ in range(n):
             moving = movers.get(kind, 0) > 0
-            ob = _place(cfg, rng, kind, moving, drone, obstacles, keep_clear)
+            ob = _place(cfg, rng, kind, moving, drone, placed, keep_clear)
             if ob is not None:
-                obstacles.append(ob)
+                placed.add(ob)
                 if ob.moving:
                     movers[kind] -= 1
+    obstacles = placed.obstacles
     ratio = None if cfg.family == "static" else cfg.speed_ratio
     return ScenarioSpec(
         name=label,
@@ -213,12 +217,13 @@ def _place(cfg, rng, kind, moving, drone, placed, keep_clear) -> ObstacleSpec | 
     if not moving:
         return _place_static(cfg, rng, kind, drone, placed, keep_clear)
     a = cfg.arena
+    y_lo, y_hi = a.y_min + 0.4, a.y_max - 0.4
     for _ in range(200):
-        radius = float(rng.choice(RADII_M))
+        radius = float(rng.choice(_RADII))
         # concentrate obstacles around the route, as in the paper's fields
         f = float(rng.uniform(0.12, 0.88))
         rx, ry = _route_point(drone, f)
-        y = float(np.clip(ry + rng.normal(0.0, 1.0), a.y_min + 0.4, a.y_max - 0.4))
+        y = min(max(ry + float(rng.normal(0.0, 1.0)), y_lo), y_hi)  # np.clip's value
         pos = (rx, y)
         motion = Motion()
         if moving:
@@ -241,10 +246,10 @@ def _place_static(cfg, rng, kind, drone, placed, keep_clear, batch: int = 64, tr
     """Static obstacle: draw candidates in batches and test them all at once (vectorised)."""
     a = cfg.arena
     (sx, sy), (gx, gy) = drone.start, drone.goal
-    segs, seg_r, seg_need = _placed_segments(placed, cfg)
+    segs, seg_r, seg_need = placed.segments()
     keep = np.asarray(keep_clear, float)
     for _ in range(tries):
-        radius = rng.choice(RADII_M, batch)
+        radius = rng.choice(_RADII, batch)
         f = rng.uniform(0.12, 0.88, batch)
         x = sx + f * (gx - sx)
         y = np.clip(sy + f * (gy - sy) + rng.normal(0.0, 1.0, batch), a.y_min + 0.4, a.y_max - 0.4)
@@ -265,17 +270,40 @@ def _place_static(cfg, rng, kind, drone, placed, keep_clear, batch: int = 64, tr
     return None
 
 
-def _placed_segments(placed, cfg: GeneratorConfig):
-    """Every placed obstacle's swept path as segments (S, 2, 2), its radius and required gap."""
-    segs, radii, need = [], [], []
-    for ob in placed:
+class _Placed:
+    """The obstacles placed so far, with what every placement test reads of them, kept as
+    they are added: each one's swept path as segments (S, 2, 2) with its bounding radius and
+    the gap a static newcomer needs (``min_gap_m``, 0.1 m beside a mover), and its reach."""
+
+    def __init__(self, min_gap_m: float):
+        self.min_gap_m = min_gap_m
+        self.obstacles: list[ObstacleSpec] = []
+        self.reach: list[float] = []
+        self._segs: list[tuple] = []
+        self._radii: list[float] = []
+        self._need: list[float] = []
+        self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def add(self, ob: ObstacleSpec) -> None:
         pts = ob.motion.swept_points(ob.position)
         pairs = list(zip(pts, pts[1:], strict=False)) or [(pts[0], pts[0])]
         for p0, p1 in pairs:
-            segs.append((p0, p1))
-            radii.append(ob.bounding_radius)
-            need.append(0.1 if ob.moving else cfg.min_gap_m)
-    return np.asarray(segs, float).reshape(-1, 2, 2), np.asarray(radii), np.asarray(need)
+            self._segs.append((p0, p1))
+            self._radii.append(ob.bounding_radius)
+            self._need.append(0.1 if ob.moving else self.min_gap_m)
+        self.obstacles.append(ob)
+        self.reach.append(_reach(ob))
+        self._arrays = None
+
+    def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Segments (S, 2, 2), their obstacles' bounding radii (S,) and required gaps (S,)."""
+        if self._arrays is None:
+            self._arrays = (
+                np.asarray(self._segs, float).reshape(-1, 2, 2),
+                np.asarray(self._radii),
+                np.asarray(self._need),
+            )
+        return self._arrays
 
 
 def _point_segment_distances(c: np.ndarray, segs: np.ndarray) -> np.ndarray:
@@ -289,18 +317,20 @@ def _point_segment_distances(c: np.ndarray, segs: np.ndarray) -> np.ndarray:
     return np.linalg.norm(c[:, None, :] - closest, axis=-1)
 
 
-def _fits(ob: ObstacleSpec, placed, keep_clear, cfg: GeneratorConfig) -> bool:
+def _fits(ob: ObstacleSpec, placed: _Placed, keep_clear, cfg: GeneratorConfig) -> bool:
     a = cfg.arena
-    for p in ob.motion.swept_points(ob.position):
+    pts = ob.motion.swept_points(ob.position)
+    for p in pts:
         if not a.contains(p[0], p[1], margin=ob.radius):
             return False
-    if any(swept_clearance(ob, p) < cfg.start_clearance_m for p in keep_clear):
+    bound = ob.bounding_radius  # swept_clearance(ob, p), with the swept path taken once
+    if any(polyline_distance(pts, (p,)) - bound < cfg.start_clearance_m for p in keep_clear):
         return False
     reach = _reach(ob)
-    for other in placed:
+    for other, other_reach in zip(placed.obstacles, placed.reach, strict=True):
         # moving obstacles may pass near others, but never through one
         need = 0.1 if (ob.moving or other.moving) else cfg.min_gap_m
-        if math.dist(ob.position, other.position) > reach + _reach(other) + need:
+        if math.dist(ob.position, other.position) > reach + other_reach + need:
             continue  # cheap reject: their swept discs are apart
         if swept_gap(ob, other) < need:
             return False
