@@ -24,6 +24,10 @@ from train.envs import SuiteSampler, make_team
 
 log = logging.getLogger(__name__)
 
+SMALL_BLOCK = 32
+"""Worlds per worker process below which the workers' lockstep and the parent's serial part
+(validating, pickling, merging: ~1 ms a step) cost more than a second core gains."""
+
 
 def make_vector_env(cfg: TrainConfig) -> Any:
     """The raw vector env (``train.envs.make_parallel_env``'s arguments, ``num_envs`` worlds,
@@ -87,4 +91,10 @@ def make_batched_vec_env(cfg: TrainConfig) -> Any:
     )
     where = f"over {cfg.num_workers} worker processes" if cfg.num_workers > 1 else "in process"
     log.info("training on %d batched worlds, %s", cfg.num_envs, where)
+    if cfg.num_workers > 1 and cfg.num_envs < SMALL_BLOCK * cfg.num_workers:
+        log.info(
+            "blocks of fewer than %d worlds per worker usually step slower than one process "
+            "(README: vector env benchmark); --num-workers 1 may train faster",
+            SMALL_BLOCK,
+        )
     return VecMonitor(vec, info_keywords=("is_success",))
