@@ -105,7 +105,7 @@ def check_zip_directory(path: Path, limit: int = MAX_ZIP_DIRECTORY_BYTES) -> Non
         )
 
 
-def _check_entry_sizes(path: Path, limit: int) -> None:
+def check_entry_sizes(path: Path, limit: int) -> None:
     """ValueError if an entry of the zip (``.npz``) at ``path`` unpacks to more than ``limit``
     bytes: checked from the zip's directory before anything is decompressed."""
     check_zip_directory(path)
@@ -127,7 +127,7 @@ def read_stats(path: Path) -> ObsStats:
     the file and the field if the file is unreadable, holds objects, lacks a field or a
     field's value is of the wrong kind, not finite or inconsistent (``_obs_stats``)."""
     try:
-        _check_entry_sizes(path, MAX_STATS_ENTRY_BYTES)
+        check_entry_sizes(path, MAX_STATS_ENTRY_BYTES)
         with np.load(path, allow_pickle=False) as z:
             raw = {k: z[k] for k in STATS_FIELDS if k in z.files}
     except Exception as exc:  # zipfile, OSError, object arrays (ValueError) alike

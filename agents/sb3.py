@@ -58,8 +58,13 @@ from agents.model_stats import (
     check_zip_directory,
     read_stats,
 )
-from agents.residual.compose import HeldPolicy, ResidualPolicy, residual_observation_space
-from agents.residual.gate import GateParams, ThreatGate
+from agents.residual.compose import (
+    HeldPolicy,
+    ResidualPolicy,
+    check_scale,
+    residual_observation_space,
+)
+from agents.residual.gate import GateParams, ThreatGate, check_distance, check_speed
 from agents.residual.threat_view import ThreatView
 from hetswarm_marl.config import read_data_file
 
@@ -750,6 +755,9 @@ def residual_settings(cfg: Mapping[str, Any]) -> dict[str, Any]:
         if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
             raise ValueError(f"residual.{key} must be a finite number, got {value!r:.40}")
         out[key] = float(value)
+    check_scale(out["scale"], "residual.scale")
+    check_speed(out["gate_min_speed"], "residual.gate_min_speed")
+    check_distance(out["gate_max_distance"], "residual.gate_max_distance")
     return out
 
 

@@ -38,6 +38,7 @@ from eval.store import (
     RunMismatch,
     check_fresh_or_run,
     check_out_dir,
+    read_lines,
     record_problem,
     sort_records,
 )
@@ -299,9 +300,11 @@ def read_run(run: Path, parser: argparse.ArgumentParser) -> list[dict]:
     if not path.is_file():
         parser.error(f"{run}: no {EPISODES}; give the output directory of a python -m eval run")
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        parser.error(f"{path}: cannot be read ({exc})")
+        lines = read_lines(path)
+    except RunMismatch as exc:
+        parser.error(str(exc))
+    except OSError as exc:
+        parser.error(f"{path}: cannot be read ({exc.strerror or exc})")
     records: dict[str, dict] = {}
     for n, line in enumerate(lines, start=1):
         try:

@@ -15,7 +15,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from agents.base import Policy
+from agents.model_stats import check_entry_sizes
 from eval.policies import build_team, no_plan_errors
+from eval.store import check_regular_file
 from eval.tasks import EpisodeTask
 from hetswarm_marl.envs.infos import collision_kind_name, termination_reason_name
 from hetswarm_marl.metrics import (
@@ -286,10 +288,27 @@ def save_result(result: EpisodeResult, out_dir: Path) -> None:
     os.replace(tmp, path)
 
 
+MAX_TRAJECTORY_ENTRY_BYTES = 256 << 20
+"""The most bytes one array of a trajectory ``.npz`` may unpack to (a 60 s episode's positions
+are 70 kB; 256 MiB is a 10-day episode at 48 Hz): a larger entry, a zip bomb in a damaged or
+hostile run folder, is refused from the zip's directory before it is decompressed."""
+
+
 def load_trajectory(path: Path) -> tuple[Trajectory, ScenarioSpec]:
     """Read a saved trajectory and its scenario (files from before headings, diagnostics and
-    footprints were recorded load without them)."""
-    with np.load(path) as z:
+    footprints were recorded load without them). ``ValueError`` naming the file if it is no
+    regular file, an entry would unpack beyond ``MAX_TRAJECTORY_ENTRY_BYTES``, holds objects
+    (never unpickled) or lacks a field."""
+    try:
+        check_regular_file(path)
+        check_entry_sizes(path, MAX_TRAJECTORY_ENTRY_BYTES)
+        return _read_trajectory(path)
+    except Exception as exc:  # zipfile, numpy, JSON and scenario errors alike
+        raise ValueError(f"cannot read trajectory {path}: {type(exc).__name__}: {exc}") from exc
+
+
+def _read_trajectory(path: Path) -> tuple[Trajectory, ScenarioSpec]:
+    with np.load(path, allow_pickle=False) as z:
         spec = scenario_from_dict(json.loads(str(z["scenario"])))
         agents = [k[5:] for k in z.files if k.startswith("pos__")]
         goals = [g.goal for g in spec.drones] + [g.goal for g in spec.rovers]

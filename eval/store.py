@@ -18,6 +18,7 @@ import fcntl
 import json
 import logging
 import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +37,9 @@ RECORD_FIELDS: dict[str, type] = {
     "success": bool,
 }
 """Fields every episode record has, and their types (what identifies and scores an episode)."""
+MAX_LINE_BYTES = 1 << 20
+"""The longest line of ``episodes.jsonl``: a record is a few kB (a few hundred with model
+paths for many agents); a longer line is damage, refused before it is read into memory."""
 
 
 class RunMismatch(RuntimeError):
@@ -177,6 +181,46 @@ def record_problem(rec: Any) -> str | None:
     return None
 
 
+def check_regular_file(path: Path) -> None:
+    """``ValueError`` naming ``path`` unless it is a regular file (also behind a symlink):
+    checked on a descriptor opened without blocking, so a FIFO or device is an error, never
+    a hang or an endless read."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ValueError(f"{path}: not a regular file (a directory, FIFO, socket or device)")
+    finally:
+        os.close(fd)
+
+
+def read_lines(path: Path) -> list[str]:
+    """The lines of the regular file ``path`` (with their ends), each at most
+    ``MAX_LINE_BYTES``; ``RunMismatch`` naming the file and line if one is longer or not
+    UTF-8, or if ``path`` is no regular file."""
+    try:
+        check_regular_file(path)
+    except ValueError as exc:
+        raise RunMismatch(str(exc)) from None
+    lines: list[str] = []
+    with open(path, "rb") as f:
+        while raw := f.readline(MAX_LINE_BYTES + 1):
+            n = len(lines) + 1
+            if len(raw) > MAX_LINE_BYTES:
+                raise RunMismatch(
+                    f"{path}: line {n} is longer than {MAX_LINE_BYTES} bytes; the file is damaged"
+                )
+            try:
+                lines.append(raw.decode("utf-8"))
+            except UnicodeDecodeError as exc:
+                raise RunMismatch(
+                    f"{path}: line {n} is not UTF-8 ({exc}); the file is damaged"
+                ) from None
+    return lines
+
+
 def _parse(line: str) -> tuple[dict[str, Any] | None, str | None]:
     try:
         rec = json.loads(line)
@@ -194,10 +238,7 @@ def read_records(out: Path) -> list[dict[str, Any]]:
     path = out / EPISODES
     if not path.exists():
         return []
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
-    except UnicodeDecodeError as exc:
-        raise RunMismatch(f"{path}: not UTF-8 ({exc}); the file is damaged") from None
+    lines = read_lines(path)
     records: list[dict[str, Any]] = []
     good: list[str] = []
     seen: dict[str, tuple[int, dict[str, Any]]] = {}

@@ -237,7 +237,10 @@ def speed_stats(positions: np.ndarray, dt: float) -> Stats:
 def cruising(positions: np.ndarray, goal: Sequence[float] | None, exclude_m: float) -> np.ndarray:
     """(T,) bool: the sample lies farther than ``exclude_m`` (planar) from the first sample and
     from ``goal`` (when given)."""
-    xy = np.asarray(positions, float)[:, :2]
+    p = np.asarray(positions, float)
+    if len(p) == 0:
+        return np.zeros(0, bool)
+    xy = p[:, :2]
     keep = np.linalg.norm(xy - xy[0], axis=1) > exclude_m
     if goal is not None:
         keep &= np.linalg.norm(xy - np.asarray(goal[:2], float), axis=1) > exclude_m

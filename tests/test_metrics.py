@@ -322,3 +322,15 @@ def test_drones_move_faster_near_obstacles_is_measured_while_cruising():
     out = m.episode_metrics(traj)
     assert out["drone_0.speed_near_obstacles_mps"] == pytest.approx(0.6)
     assert out["drone_0.speed_away_mps"] == pytest.approx(0.3)
+
+
+def test_a_trajectory_without_samples_has_metrics_of_nothing():
+    """An empty trajectory (no sample recorded) was an IndexError inside ``cruising``."""
+    low = ObstacleSpec(kind="low", position=(5.0, -1.5), radius=0.3)
+    traj = _team(n=0, obstacles=(low,), termination_reason=None)
+    out = m.episode_metrics(traj)
+    assert out["duration_s"] == 0.0 and out["success"] is False
+    assert out["rover_0.path_length_m"] == 0.0
+    assert out["rover_0.mean_speed_mps"] is None and out["rover_0.min_clearance_m"] is None
+    assert out["rover_0.speed_away_mps"] is None
+    assert m.cruising(np.zeros((0, 3)), (1.0, 1.0), 0.5).shape == (0,)

@@ -17,13 +17,27 @@ every call.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from numbers import Real
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
 from agents.base import Policy
+
+MAX_SCALE = float(np.finfo(np.float32).max)
+"""The largest residual scale: the composition runs in float32, and a larger scale would be
+inf there, turning a zero correction (a closed gate) into ``inf * 0 = NaN``."""
+
+
+def check_scale(scale: Any, name: str = "residual scale") -> float:
+    """``scale`` as a float; ValueError naming ``name`` unless a number in (0, ``MAX_SCALE``]."""
+    ok = isinstance(scale, Real) and not isinstance(scale, bool) and math.isfinite(scale)
+    if not (ok and 0 < scale <= MAX_SCALE):
+        raise ValueError(f"{name} must be > 0 and at most {MAX_SCALE:.3g}, got {scale!r:.40}")
+    return float(scale)
 
 
 def compose(base_action: np.ndarray, delta: np.ndarray, scale: float) -> np.ndarray:
@@ -98,11 +112,9 @@ class ResidualPolicy(HeldPolicy):
         super().__init__(repeat)
         self.gate = gate
         self.view = view
-        if not scale > 0:
-            raise ValueError(f"residual scale must be > 0, got {scale}")
+        self.scale = check_scale(scale)
         self.base = base
         self.residual = residual
-        self.scale = float(scale)
         self.include_base_action = include_base_action
 
     def predict(

@@ -10,6 +10,7 @@ was trained.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,6 +22,25 @@ _DIST = OBSTACLE_FEATURES.index("dist")
 _VX = OBSTACLE_FEATURES.index("vx")
 _VY = OBSTACLE_FEATURES.index("vy")
 _VALID = OBSTACLE_FEATURES.index("valid")
+MAX_SPEED = 1e6
+"""The largest ``min_speed`` (m/s): far above any obstacle's speed (such a gate never opens),
+and its square stays a finite float (a larger one overflowed in the gate's comparison)."""
+
+
+def check_speed(value: float, name: str) -> None:
+    """ValueError naming ``name`` unless ``value`` is a number in [0, ``MAX_SPEED``]."""
+    if not (_is_number(value) and 0 <= value <= MAX_SPEED):
+        raise ValueError(f"{name} must be a number in [0, {MAX_SPEED:g}], got {value!r:.40}")
+
+
+def check_distance(value: float, name: str) -> None:
+    """ValueError naming ``name`` unless ``value`` is a finite number > 0."""
+    if not (_is_number(value) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r:.40}")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -34,10 +54,8 @@ class GateParams:
     """... while their surface is at most this far (m)."""
 
     def __post_init__(self) -> None:
-        if not self.min_speed >= 0:
-            raise ValueError(f"gate.min_speed must be >= 0, got {self.min_speed}")
-        if not self.max_distance > 0:
-            raise ValueError(f"gate.max_distance must be > 0, got {self.max_distance}")
+        check_speed(self.min_speed, "gate.min_speed")
+        check_distance(self.max_distance, "gate.max_distance")
 
 
 class ThreatGate:

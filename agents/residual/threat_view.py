@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from agents.residual.gate import check_speed
 from hetswarm_marl.envs.layout import OBSTACLE_FEATURES
 
 _F = {name: i for i, name in enumerate(OBSTACLE_FEATURES)}
@@ -38,6 +39,7 @@ class ThreatView:
     def __init__(self, layout: Any, n_threats: int = 2, min_speed: float = 0.35):
         if n_threats < 1:
             raise ValueError(f"n_threats must be >= 1, got {n_threats}")
+        check_speed(min_speed, "threat view min_speed")
         self.rover = "heading" in layout.slices
         self.n_threats = int(n_threats)
         self.min_speed = float(min_speed)

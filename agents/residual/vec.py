@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from agents.residual.compose import compose, residual_observation_space
+from agents.residual.compose import check_scale, compose, residual_observation_space
 
 
 class ResidualVecAdapter:
@@ -30,9 +30,7 @@ class ResidualVecAdapter:
         scale: float = 0.5,
         include_base_action: bool = False,
     ):
-        if not scale > 0:
-            raise ValueError(f"residual scale must be > 0, got {scale}")
-        self.base, self.scale = base, float(scale)
+        self.base, self.scale = base, check_scale(scale)
         self.include_base_action = include_base_action
         self.observation_space = residual_observation_space(
             obs_space, act_space, include_base_action

@@ -28,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agents.residual.compose import compose, residual_observation_space
+from agents.residual.compose import check_scale, compose, residual_observation_space
 from agents.residual.gate import ThreatGate
 from hetswarm_marl.wrappers.repeat import ActionRepeat
 
@@ -54,10 +54,8 @@ class ResidualActionWrapper(gym.Wrapper):
         super().__init__(env)
         if not isinstance(env.action_space, spaces.Box):
             raise TypeError("ResidualActionWrapper needs a Box action space")
-        if not scale > 0:
-            raise ValueError(f"residual scale must be > 0, got {scale}")
+        self.scale = check_scale(scale)
         self.base = base
-        self.scale = float(scale)
         self.include_base_action = include_base_action
         inner = env.action_space
         self.action_space = spaces.Box(-1.0, 1.0, inner.shape, dtype=np.float32)

@@ -676,6 +676,32 @@ CONFIG_EDITS = {
         lambda c: c | {"residual": {"scale": "x"}},
         "residual.scale must be",
     ),
+    # out-of-range residual values fail at load naming file and key, not at the first step
+    "residual.scale: -1": (
+        "sac",
+        lambda c: c | {"residual": {"scale": -1.0}},
+        r"residual.scale must be > 0",
+    ),
+    "residual.scale: 1e300 (inf in float32: a closed gate's zero correction became NaN)": (
+        "sac",
+        lambda c: c | {"residual": {"scale": 1e300, "gate": True}},
+        r"residual.scale must be > 0 and at most 3.4e\+38",
+    ),
+    "residual.gate_min_speed: -1 (a threat view took every obstacle for a threat)": (
+        "sac",
+        lambda c: c | {"residual": {"features": "threat", "gate_min_speed": -1.0}},
+        r"residual.gate_min_speed must be a number in \[0, 1e\+06\]",
+    ),
+    "residual.gate_min_speed: 1e300 (OverflowError in the gate)": (
+        "sac",
+        lambda c: c | {"residual": {"gate": True, "gate_min_speed": 1e300}},
+        "residual.gate_min_speed must be",
+    ),
+    "residual.gate_max_distance: 0": (
+        "sac",
+        lambda c: c | {"residual": {"gate": True, "gate_max_distance": 0}},
+        "residual.gate_max_distance must be a finite number > 0",
+    ),
     "learner: 100 kB list": ("ppo", lambda c: c | {"learner": ["x" * 100] * 1000}, "trained for"),
 }
 

@@ -191,3 +191,15 @@ def test_compare_refuses_a_deeply_nested_line_as_damage(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["compare", str(a), str(b)])
     assert "line 1 is not JSON; the file is damaged" in capsys.readouterr().err
+
+
+def test_compare_refuses_a_huge_line_before_it_is_parsed(tmp_path, capsys):
+    a = _run(tmp_path, "a", _records("drone_0=A", A_WINS))
+    huge = _records("drone_0=B", B_WINS)
+    huge[3]["pad"] = "x" * (2 << 20)  # a record, but no run writes 2 MB lines
+    b = _run(tmp_path, "b", huge)
+    with pytest.raises(SystemExit):
+        main(["compare", str(a), str(b)])
+    err = capsys.readouterr().err
+    assert "episodes.jsonl: line 4 is longer than 1048576 bytes" in err
+    assert "Traceback" not in err

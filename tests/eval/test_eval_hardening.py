@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import eval.policies as policies
@@ -413,3 +414,66 @@ def test_help_prints_only_the_help_on_stdout_and_no_import_banner(monkeypatch):
     assert proc.stdout == build_parser().format_help()
     # the banner goes to stdout in some PyBullet builds and to stderr in the 3.2.x wheels
     assert "pybullet build time" not in proc.stdout + proc.stderr
+
+
+# ---------------------------------------------------------------------- damaged or hostile files
+def test_a_huge_record_line_is_refused_before_it_is_parsed(tmp_path):
+    huge = record(1) | {"pad": "x" * (2 << 20)}  # a record, but no run writes 2 MB lines
+    (tmp_path / EPISODES).write_text(lines_of([record(0), huge, record(2)]))
+    with pytest.raises(RunMismatch, match=r"episodes.jsonl: line 2 is longer than 1048576"):
+        read_records(tmp_path)
+
+
+def test_a_fifo_in_place_of_the_records_is_refused_not_waited_on(tmp_path):
+    os.mkfifo(tmp_path / EPISODES)  # opening it for reading would block for a writer
+    with pytest.raises(RunMismatch, match="episodes.jsonl: not a regular file"):
+        read_records(tmp_path)
+
+
+def _trajectory_file(path: Path, **arrays) -> Path:
+    """A saved trajectory of a 3-sample smoke episode, ``arrays`` replaced or added (None:
+    left out)."""
+    from eval.episode import trajectory_bytes
+    from hetswarm_marl.metrics import Trajectory
+    from hetswarm_marl.scenarios.suites import get_suite
+
+    spec = get_suite("smoke", 1, 0)[0]
+    traj = Trajectory(
+        times=np.arange(3) / 48.0,
+        positions={"drone_0": np.zeros((3, 3)), "rover_0": np.ones((3, 3))},
+        collided_with={"drone_0": [None] * 3, "rover_0": [None] * 3},
+        termination_reason="time_out",
+    )
+    path.write_bytes(trajectory_bytes(traj, spec))
+    with np.load(path) as z:
+        saved = dict(z)
+    for name, value in arrays.items():
+        saved.pop(name) if value is None else saved.__setitem__(name, value)
+    np.savez_compressed(path, **saved)
+    return path
+
+
+def test_a_saved_trajectory_loads_and_its_damage_is_named(tmp_path):
+    from eval.episode import load_trajectory
+
+    traj, spec = load_trajectory(_trajectory_file(tmp_path / "ok.npz"))
+    assert traj.positions["rover_0"].shape == (3, 3) and spec.name
+    for name, change in {
+        "objects.npz": {"times": np.array([object()], dtype=object)},  # never unpickled
+        "noscenario.npz": {"scenario": None},  # was a bare KeyError
+        "badjson.npz": {"scenario": np.array("{")},
+    }.items():
+        with pytest.raises(ValueError, match=f"cannot read trajectory .*{name}"):
+            load_trajectory(_trajectory_file(tmp_path / name, **change))
+
+
+def test_a_trajectory_that_would_unpack_too_far_or_is_a_fifo_is_refused(tmp_path, monkeypatch):
+    import eval.episode as episode
+
+    path = _trajectory_file(tmp_path / "big.npz", pos__drone_0=np.zeros((20_000, 3)))
+    monkeypatch.setattr(episode, "MAX_TRAJECTORY_ENTRY_BYTES", 100_000)  # 480 kB entry
+    with pytest.raises(ValueError, match="big.npz: .*unpacks to 480128 bytes"):
+        episode.load_trajectory(path)
+    os.mkfifo(tmp_path / "fifo.npz")
+    with pytest.raises(ValueError, match="fifo.npz: not a regular file"):
+        episode.load_trajectory(tmp_path / "fifo.npz")

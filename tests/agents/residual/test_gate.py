@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -58,6 +59,32 @@ def test_bad_gate_parameters_name_the_field():
         GateParams(max_distance=0.0)
     with pytest.raises(ValueError, match="gate.min_speed"):
         GateParams(min_speed=-1.0)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("min_speed", 1e300),  # its square overflowed: OverflowError at the first call
+        ("min_speed", math.inf),  # a gate that can never open
+        ("min_speed", math.nan),
+        ("min_speed", "0.3"),  # TypeError from the comparison
+        ("max_distance", math.nan),
+        ("max_distance", math.inf),
+        ("max_distance", True),
+    ],
+)
+def test_non_finite_or_non_numeric_gate_parameters_name_the_field(field, value):
+    with pytest.raises(ValueError, match=f"gate.{field} must be"):
+        GateParams(**{field: value})
+
+
+def test_a_threat_view_refuses_a_negative_or_non_finite_speed():
+    env = hetswarm_marl.parallel_env(scenario="dynamic")
+    layout = env.obs_layout("drone_0")
+    env.close()
+    for bad in (-1.0, math.nan, 1e300):
+        with pytest.raises(ValueError, match="threat view min_speed must be"):
+            ThreatView(layout, min_speed=bad)
 
 
 class TanhResidual:

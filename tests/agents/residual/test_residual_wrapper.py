@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+from gymnasium import spaces
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import hetswarm_marl
 from agents.base import ZeroPolicy
 from agents.expert import make_expert_team
-from agents.residual import ResidualActionWrapper, compose
+from agents.residual import ResidualActionWrapper, ResidualPolicy, ResidualVecAdapter, compose
+from agents.residual.compose import MAX_SCALE
 from hetswarm_marl.wrappers import SingleAgentEnv
 
 
@@ -66,6 +70,25 @@ def test_base_action_is_in_the_observation_and_executed_action_composed():
 def test_bad_scale_is_rejected():
     with pytest.raises(ValueError, match="scale must be > 0"):
         ResidualActionWrapper(_view(), ConstantPolicy([0, 0, 0]), 0.0)
+
+
+@pytest.mark.parametrize("scale", [1e300, math.inf, math.nan, -0.5, "0.5", True])
+def test_a_scale_that_is_no_float32_number_is_rejected_everywhere(scale):
+    """1e300 is inf in float32: a zero correction then composed to inf * 0 = NaN."""
+    zero = ConstantPolicy([0, 0, 0])
+    with pytest.raises(ValueError, match="residual scale must be > 0 and at most"):
+        ResidualActionWrapper(_view(), zero, scale)
+    with pytest.raises(ValueError, match="residual scale must be > 0 and at most"):
+        ResidualPolicy(zero, zero, scale)
+    space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    with pytest.raises(ValueError, match="residual scale must be > 0 and at most"):
+        ResidualVecAdapter(zero, 2, space, space, scale)
+
+
+def test_the_largest_scale_composes_finite_actions():
+    base = np.array([0.2, -0.3, 0.0], np.float32)
+    policy = ResidualPolicy(ConstantPolicy(base), ConstantPolicy([0, 0, 0]), MAX_SCALE)
+    np.testing.assert_array_equal(policy.predict(np.zeros(4, np.float32))[0], base)
 
 
 def _expert_rollout(seed: int, n: int):
