@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from agents.ensemble import is_ensemble
-from agents.residual.gate import GateParams
+from agents.residual.compose import check_scale
+from agents.residual.gate import GateParams, check_distance, check_speed
 from agents.sb3 import ALGOS, MAX_REPEAT, MODES, ON_POLICY, check_sb3_seed
 from hetswarm_marl.config import RewardConfig, read_data_file
 from hetswarm_marl.envs.vector.env import MAX_NUM_ENVS
@@ -178,12 +179,12 @@ class ResidualSection:
     """Gate: surface distance (m) within which a threat opens it."""
 
     def __post_init__(self) -> None:
-        _finite(self.scale, "residual.scale", 0.0, strict=True)
+        check_scale(self.scale, "residual.scale")  # the loader's and wrappers' rules
         _one_of(self.features, FEATURES, "residual.features")
         for name in ("include_base_action", "zero_init", "gate"):
             _boolean(getattr(self, name), f"residual.{name}")
-        _finite(self.gate_min_speed, "residual.gate_min_speed", 0.0)
-        _finite(self.gate_max_distance, "residual.gate_max_distance", 0.0, strict=True)
+        check_speed(self.gate_min_speed, "residual.gate_min_speed")
+        check_distance(self.gate_max_distance, "residual.gate_max_distance")
 
     def gate_params(self) -> GateParams:
         return GateParams(self.gate_min_speed, self.gate_max_distance)

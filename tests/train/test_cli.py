@@ -125,6 +125,9 @@ def test_resume_of_a_missing_run_is_refused(make, tmp_path, no_training, capsys)
         ("env: [1, 2]\n", "env: expected a mapping"),
         ("residual: {scale: '0.5'}\n", "residual.scale"),
         ("residual: {gate: 1}\n", "residual.gate"),
+        ("residual: {scale: 1.0e+300}\n", "residual.scale"),  # inf in float32: NaN actions
+        ("residual: {gate_min_speed: 1.0e+300}\n", "residual.gate_min_speed"),
+        ("residual: {gate_max_distance: .inf}\n", "residual.gate_max_distance"),
         ("normalize: {clip_obs: -1}\n", "normalize.clip_obs"),
         ("eval: {episodes: 0}\n", "eval.episodes"),
         ("algo: {a: 1}\n", "unknown algorithm"),
