@@ -26,6 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.base import Policy
+from hetswarm_marl.wrappers.repeat import checked_repeat
 
 MAX_SCALE = float(np.finfo(np.float32).max)
 """The largest residual scale: the composition runs in float32, and a larger scale would be
@@ -62,9 +63,7 @@ class HeldPolicy:
     """Shared bookkeeping: a decision every ``repeat`` calls, held in between."""
 
     def __init__(self, repeat: int = 1):
-        if int(repeat) != repeat or repeat < 1:
-            raise ValueError(f"repeat must be an integer >= 1, got {repeat}")
-        self.repeat = int(repeat)
+        self.repeat = checked_repeat(repeat)
         self._calls = 0
         self._held: np.ndarray | None = None
 

@@ -25,6 +25,7 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.residual.gate import check_speed
+from hetswarm_marl.config import MAX_K_OBSTACLES
 from hetswarm_marl.envs.layout import OBSTACLE_FEATURES
 
 _F = {name: i for i, name in enumerate(OBSTACLE_FEATURES)}
@@ -37,8 +38,14 @@ class ThreatView:
     """``observe(obs, base_action)`` and ``to_world(delta, obs)`` for one agent's layout."""
 
     def __init__(self, layout: Any, n_threats: int = 2, min_speed: float = 0.35):
-        if n_threats < 1:
-            raise ValueError(f"n_threats must be >= 1, got {n_threats}")
+        if (
+            isinstance(n_threats, bool)
+            or not isinstance(n_threats, int | np.integer)
+            or not 1 <= n_threats <= MAX_K_OBSTACLES
+        ):
+            raise ValueError(
+                f"n_threats must be an integer in [1, {MAX_K_OBSTACLES}], got {n_threats!r:.40}"
+            )
         check_speed(min_speed, "threat view min_speed")
         self.rover = "heading" in layout.slices
         self.n_threats = int(n_threats)

@@ -350,6 +350,6 @@ def family_config(family: str, **overrides) -> GeneratorConfig:
         "dynamic": GeneratorConfig(family="dynamic"),
         "failure": GeneratorConfig(family="failure", speed_ratio=2.0),
     }
-    if family not in base:
-        raise ValueError(f"unknown scenario family {family!r}; valid: {sorted(base)}")
+    if not isinstance(family, str) or family not in base:
+        raise ValueError(f"unknown scenario family {family!r:.80}; valid: {sorted(base)}")
     return replace(base[family], **overrides)

@@ -69,3 +69,10 @@ def test_team_expansion_keeps_obstacles_clear():
     )
     assert len(spec.drones) == 2 and len(spec.rovers) == 2
     validate_scenario(spec, "team")
+
+
+@pytest.mark.parametrize("family", [{"a": 1}, ["dynamic"], None, 3])
+def test_a_family_that_is_no_name_is_refused_naming_the_families(family):
+    """An unhashable one raised a bare TypeError (unhashable type)."""
+    with pytest.raises(ValueError, match="unknown scenario family .*valid: \\['dynamic'"):
+        family_config(family)

@@ -86,6 +86,10 @@ def test_a_threat_view_refuses_a_negative_or_non_finite_speed():
         with pytest.raises(ValueError, match="threat view min_speed must be"):
             ThreatView(layout, min_speed=bad)
 
+    for bad in (0, 10**9, 2.5, True, "2"):  # 10**9 built a Box of 10**10 entries
+        with pytest.raises(ValueError, match="n_threats must be an integer in"):
+            ThreatView(layout, n_threats=bad)
+
 
 class TanhResidual:
     """A deterministic stand-in for a trained residual: delta = tanh of some inputs."""

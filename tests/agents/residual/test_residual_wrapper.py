@@ -148,3 +148,10 @@ def test_base_sees_the_raw_observation_below_normalisation():
     np.testing.assert_array_equal(seen[-1], raw)
     assert not np.allclose(normalized[0][:-3], raw)
     venv.close()
+
+
+@pytest.mark.parametrize("repeat", [float("nan"), float("inf"), True, "2", 0])
+def test_a_residual_policy_refuses_a_repeat_that_is_no_whole_number(repeat):
+    """nan raised a raw ValueError from int(), inf an OverflowError, naming nothing."""
+    with pytest.raises(ValueError, match="repeat must be an integer >= 1"):
+        ResidualPolicy(ZeroPolicy(2), ZeroPolicy(2), 0.5, repeat=repeat)
