@@ -152,6 +152,10 @@ class EnsemblePolicy:
             np.asarray(m.predict(observation, None, episode_start, deterministic)[0], np.float32)
             for m in self.members
         ]
+        shapes = {a.shape for a in acts}
+        if len(shapes) > 1:
+            shown = ", ".join(f"member {k}: {a.shape}" for k, a in enumerate(acts))
+            raise ValueError(f"ensemble members act in different shapes ({shown:.200})")
         action = combine_actions(np.stack(acts), self.combine)
         return np.clip(action, -1.0, 1.0).astype(np.float32), state
 

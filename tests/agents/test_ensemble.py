@@ -199,3 +199,12 @@ def test_an_alias_bomb_in_ensemble_yaml_fails_fast(env, tmp_path):
     with pytest.raises(ValueError, match="ensemble.yaml.*aliases") as info:
         load_policy(folder, env, LEARNER)
     assert len(str(info.value)) < 1000
+
+
+def test_members_acting_in_different_shapes_are_named():
+    """np.stack's 'all input arrays must have the same shape' named no member."""
+    from agents.base import ZeroPolicy
+
+    ensemble = EnsemblePolicy([ZeroPolicy(3), ZeroPolicy(2)])
+    with pytest.raises(ValueError, match=r"member 0: \(3,\), member 1: \(2,\)"):
+        ensemble.predict(np.zeros(5, np.float32))
