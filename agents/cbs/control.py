@@ -12,6 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+MIN_CRUISE_SPEED = 0.01
+MAX_CRUISE_SPEED = 100.0
+"""Bounds of ``TrackerParams.cruise_speed`` (m/s): slower, one grid step of a timed plan takes
+minutes (1e-300 gave steps of 1e298 s); faster is no vehicle of this env."""
+
 
 @dataclass(frozen=True)
 class TrackerParams:
@@ -39,6 +44,16 @@ class TrackerParams:
     """Dynamic scenarios: seconds between replans from the obstacles' current positions."""
 
     def __post_init__(self) -> None:
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value)):
+                raise ValueError(f"TrackerParams.{name} must be a finite number, got {value!r:.40}")
+        if not MIN_CRUISE_SPEED <= self.cruise_speed <= MAX_CRUISE_SPEED:
+            raise ValueError(
+                f"TrackerParams.cruise_speed must lie in [{MIN_CRUISE_SPEED}, "
+                f"{MAX_CRUISE_SPEED}] m/s (it times the plan: one grid step per "
+                f"resolution * sqrt(2) / cruise_speed), got {self.cruise_speed!r}"
+            )
         for name in ("cruise_speed", "lookahead_m", "goal_gain", "replan_period_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(

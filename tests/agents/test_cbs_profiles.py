@@ -188,6 +188,7 @@ def test_paper_profile_plans_two_rovers_and_explains_a_failed_fallback():
         ("cbs.max_nodes", str(10**24), "max_nodes"),
         ("cbs.max_expansions", str(10**24), "max_expansions"),
         ("cbs.time_budget_s", "1e308", "time_budget_s"),
+        ("tracker.cruise_speed", "1e-300", "cruise_speed"),  # steps of 1e298 s
     ],
 )
 def test_huge_overrides_are_refused_naming_the_parameter(name, value, field):
@@ -232,3 +233,13 @@ def test_make_cbs_team_validates_a_scenario_built_in_python(change, field):
         ValueError, match=rf"make_cbs_team argument 'scenario'.*'{re.escape(field)}"
     ):
         make_cbs_team(EnvConfig(scenario=STATIC_A), spec)
+
+
+def test_tracker_params_built_in_python_are_finite_and_the_speed_bounded():
+    from agents.cbs.control import TrackerParams
+
+    for field, value in (("cruise_speed", math.inf), ("lookahead_m", math.inf), ("goal_gain", "1")):
+        with pytest.raises(ValueError, match=f"TrackerParams.{field} must be a finite number"):
+            TrackerParams(**{field: value})
+    with pytest.raises(ValueError, match=r"cruise_speed must lie in \[0.01, 100.0\]"):
+        TrackerParams(cruise_speed=1e-300)
