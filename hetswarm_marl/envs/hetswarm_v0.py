@@ -117,6 +117,15 @@ class HetSwarmAECEnv(parallel_to_aec_wrapper):
         checked = validate_actions({agent: action}, [agent], self.env.action_spaces)[agent]
         return super().step(checked)
 
+    def observe(self, agent: str) -> Any:
+        """``agent``'s latest observation; ``KeyError`` naming the agents for another name (or
+        before ``reset``)."""
+        if agent not in self.possible_agents:
+            raise KeyError(f"{agent!r} is no agent of this env; agents are {self.possible_agents}")
+        if agent not in getattr(self, "_observations", {}):
+            raise KeyError(f"no observation of {agent!r} yet: call reset() first")
+        return super().observe(agent)
+
 
 def raw_env(**kwargs):
     """The AEC version: PettingZoo's conversion (``HetSwarmAECEnv``), order enforced."""

@@ -99,3 +99,13 @@ def test_the_aec_env_itself_passes_pettingzoos_api_test(quick_dynamic):
     env = hetswarm_marl.env(scenario=quick_dynamic, n_drones=2, n_rovers=2)
     api_test(env, num_cycles=100)
     env.close()
+
+
+def test_observe_of_an_unknown_agent_names_the_agents():
+    """PettingZoo's conversion raised a bare KeyError: 'x'."""
+    env = hetswarm_marl.env()
+    env.reset(seed=0)
+    assert env.observe("drone_0").shape == env.observation_space("drone_0").shape
+    with pytest.raises(KeyError, match=r"'x' is no agent of this env; agents are \['drone_0'"):
+        env.observe("x")
+    env.close()
