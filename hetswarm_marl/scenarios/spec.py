@@ -52,6 +52,9 @@ MAX_YAW_RAD = 2 * math.pi
 MAX_NAME_CHARS = 200
 MAX_AGENTS = 64
 MAX_OBSTACLES = 1000
+MAX_TOTAL_MOTION_POINTS = 16_384
+"""Most motion points of all obstacles together: about what a scenario file within the
+loader's node limit can hold. More (up to 1,000 x 256) took seconds to validate."""
 MIN_MOTION_LENGTH_M = 1e-3
 """Smallest circular-motion radius, and smallest non-zero linear or waypoint segment (m): the
 motion divides by it, and a sub-millimetre one is a typo (a subnormal one overflows to inf)."""
@@ -148,6 +151,11 @@ class ScenarioSpec:
     speed_ratio: float | None = None
     """For generated dynamic scenarios: fastest obstacle speed / agents' cruise speed."""
 
+    def precheck_limits(self, owner: str, prefix: str) -> None:
+        """Limits over several fields, before ``check_fields`` checks any item: the motion
+        points of all obstacles together (``MAX_TOTAL_MOTION_POINTS``)."""
+        _check_total_motion_points(self, owner, prefix)
+
 
 def surface_distance(obstacle: ObstacleSpec, xy: tuple[float, float], t: float = 0.0) -> float:
     """Planar centre-to-surface distance (m) from ``xy`` to the obstacle at time ``t``
@@ -213,6 +221,25 @@ def _segment_distance(p, a, b) -> float:
         else max(0.0, min(1.0, ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / denom))
     )
     return math.hypot(p[0] - a[0] - f * abx, p[1] - a[1] - f * aby)
+
+
+def _check_total_motion_points(spec: ScenarioSpec, owner: str, prefix: str = "") -> None:
+    """``ValueError`` if the obstacles' motions hold more than ``MAX_TOTAL_MOTION_POINTS``
+    points together, counted before any is checked (a tuple over its own limits is left to
+    ``check_fields``, which names it)."""
+    obstacles = spec.obstacles
+    if not isinstance(obstacles, tuple | list) or len(obstacles) > MAX_OBSTACLES:
+        return
+    counts = []
+    for ob in obstacles:
+        points = getattr(getattr(ob, "motion", None), "points", None)
+        counts.append(len(points) if isinstance(points, tuple | list) else 0)
+    if max(counts, default=0) <= MAX_MOTION_POINTS and sum(counts) > MAX_TOTAL_MOTION_POINTS:
+        where = f"{prefix}.obstacles" if prefix else "obstacles"
+        raise ValueError(
+            f"{owner}field '{where}': {sum(counts)} motion points in all; at most "
+            f"{MAX_TOTAL_MOTION_POINTS}"
+        )
 
 
 def validate_scenario(
@@ -594,9 +621,13 @@ def check_fields(obj: Any, owner: str = "", prefix: str = "") -> None:
     whose items are checked in turn; ``dict[K, V]`` fields take dicts; dataclass-typed fields take
     instances of that class and are checked field by field. A field whose metadata has
     ``max_items`` takes at most that many items, counted before any item is checked (so a
-    huge tuple fails at once). Errors are ``ValueError``
+    huge tuple fails at once); a dataclass with a ``precheck_limits(owner, prefix)`` method has
+    it called first, for limits over several fields. Errors are ``ValueError``
     ``"{owner}field '{prefix}.{name}': ..."``; call it first thing in ``__post_init__``.
     """
+    precheck = getattr(obj, "precheck_limits", None)
+    if precheck is not None:
+        precheck(owner, prefix)
     limits = _field_limits(type(obj))
     for name, tp in _field_types(type(obj)).items():
         value, where = getattr(obj, name), f"{prefix}.{name}" if prefix else name

@@ -746,3 +746,25 @@ def test_generator_flight_heights_inside_the_range_give_valid_scenarios(family, 
     cfg = family_config(family, flight_height_m=height)
     for seed in range(3):
         validate_scenario(generate_scenario(cfg, np.random.default_rng(seed)), "generated")
+
+
+def test_motion_points_are_counted_over_all_obstacles_before_any_is_checked(monkeypatch):
+    """Each motion within its 256 points, 1,000 of them took seconds to validate."""
+    from hetswarm_marl.scenarios.spec import MAX_TOTAL_MOTION_POINTS
+
+    loop = tuple((5.0 + 0.5 * (k % 2), 1.0 + 0.005 * k) for k in range(200))
+    many = MAX_TOTAL_MOTION_POINTS // len(loop) + 1
+    motion = Motion("waypoints", 0.1, points=loop)
+    obstacles = tuple(
+        ObstacleSpec("tall", (5.0, 1.0), radius=0.01, motion=motion) for _ in range(many)
+    )
+    spec = _small_spec(obstacles=obstacles)
+    calls = _count_checks(monkeypatch)
+    for run in (
+        lambda: validate_scenario(spec, "my-spec"),
+        lambda: hetswarm_marl.parallel_env(scenario=spec),
+    ):
+        with pytest.raises(ValueError, match=rf"[.']obstacles': {many * 200} motion points in all"):
+            run()
+    assert calls[0] < 1000
+    validate_scenario(_small_spec(obstacles=obstacles[: many - 1]), "my-spec")  # within: fine
