@@ -300,7 +300,7 @@ def load_trajectory(path: Path) -> tuple[Trajectory, ScenarioSpec]:
     regular file, an entry would unpack beyond ``MAX_TRAJECTORY_ENTRY_BYTES``, holds objects
     (never unpickled) or lacks a field."""
     try:
-        check_regular_file(path)
+        check_regular_file(path, "trajectory")
         check_entry_sizes(path, MAX_TRAJECTORY_ENTRY_BYTES)
         return _read_trajectory(path)
     except Exception as exc:  # zipfile, numpy, JSON and scenario errors alike

@@ -18,9 +18,10 @@ import fcntl
 import json
 import logging
 import os
-import stat
 from pathlib import Path
 from typing import Any
+
+from hetswarm_marl.scenarios.loader import open_regular_file
 
 log = logging.getLogger(__name__)
 
@@ -154,7 +155,6 @@ def open_run(out: Path, identity: dict[str, Any]) -> None:
         return
     if (out / EPISODES).exists():
         raise RunMismatch(f"{out} has {EPISODES} but no {MANIFEST}; use another --out directory")
-    check_fresh_or_run(out)
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(identity, indent=2) + "\n")
     os.replace(tmp, path)
@@ -181,19 +181,11 @@ def record_problem(rec: Any) -> str | None:
     return None
 
 
-def check_regular_file(path: Path) -> None:
-    """``ValueError`` naming ``path`` unless it is a regular file (also behind a symlink):
-    checked on a descriptor opened without blocking, so a FIFO or device is an error, never
-    a hang or an endless read."""
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise ValueError(f"{path}: not a regular file (a directory, FIFO, socket or device)")
-    finally:
-        os.close(fd)
+def check_regular_file(path: Path, what: str) -> None:
+    """``ValueError`` naming ``path`` unless it is a regular file (also behind a symlink;
+    ``hetswarm_marl.scenarios.loader.open_regular_file``): a FIFO or device is an error,
+    never a hang or an endless read."""
+    os.close(open_regular_file(path, what))
 
 
 def read_lines(path: Path) -> list[str]:
@@ -201,11 +193,11 @@ def read_lines(path: Path) -> list[str]:
     ``MAX_LINE_BYTES``; ``RunMismatch`` naming the file and line if one is longer or not
     UTF-8, or if ``path`` is no regular file."""
     try:
-        check_regular_file(path)
+        fd = open_regular_file(path, "episode records")
     except ValueError as exc:
         raise RunMismatch(str(exc)) from None
     lines: list[str] = []
-    with open(path, "rb") as f:
+    with os.fdopen(fd, "rb") as f:  # the descriptor checked: nothing swapped in since
         while raw := f.readline(MAX_LINE_BYTES + 1):
             n = len(lines) + 1
             if len(raw) > MAX_LINE_BYTES:

@@ -42,8 +42,16 @@ DRONE_RADIUS_M = 0.06
 """Default drone collision radius (m)."""
 
 
-LENGTHS = ("margin", "air_margin", "boundary_margin", "rover_radius", "drone_radius", "z_min")
-LENGTHS += ("z_max", "z_step")
+LENGTHS = (
+    "margin",
+    "air_margin",
+    "boundary_margin",
+    "rover_radius",
+    "drone_radius",
+    "z_min",
+    "z_max",
+    "z_step",
+)
 """``GridParams`` lengths, each in [0, ``MAX_SIZE_M``] (a scenario's largest size, m): beyond,
 the rasterisation's cell counts overflow."""
 

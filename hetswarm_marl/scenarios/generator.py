@@ -282,7 +282,6 @@ class _Placed:
         self._segs: list[tuple] = []
         self._radii: list[float] = []
         self._need: list[float] = []
-        self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def add(self, ob: ObstacleSpec) -> None:
         pts = ob.motion.swept_points(ob.position)
@@ -293,17 +292,14 @@ class _Placed:
             self._need.append(0.1 if ob.moving else self.min_gap_m)
         self.obstacles.append(ob)
         self.reach.append(_reach(ob))
-        self._arrays = None
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Segments (S, 2, 2), their obstacles' bounding radii (S,) and required gaps (S,)."""
-        if self._arrays is None:
-            self._arrays = (
-                np.asarray(self._segs, float).reshape(-1, 2, 2),
-                np.asarray(self._radii),
-                np.asarray(self._need),
-            )
-        return self._arrays
+        return (
+            np.asarray(self._segs, float).reshape(-1, 2, 2),
+            np.asarray(self._radii),
+            np.asarray(self._need),
+        )
 
 
 def _point_segment_distances(c: np.ndarray, segs: np.ndarray) -> np.ndarray:

@@ -94,11 +94,11 @@ def read_data_file(path: str | Path, what: str = "data") -> Any:
     return _parse_yaml(text, source, path.suffix.lstrip(".").upper() or "YAML")
 
 
-def _read_regular_file(path: Path, what: str) -> bytes:
-    """At most ``MAX_FILE_BYTES + 1`` bytes of the regular file at ``path``. Opened without
-    blocking and checked on the open descriptor, so a directory, FIFO or device (also behind
-    a symlink, or swapped in after a check) is a ``ValueError`` naming it, never a hang or an
-    endless read; ``FileNotFoundError`` if nothing is there."""
+def open_regular_file(path: Path, what: str) -> int:
+    """A read-only descriptor of the regular file at ``path`` (the caller closes it). Opened
+    without blocking and checked on the descriptor itself, so a directory, FIFO or device
+    (also behind a symlink, or swapped in after a check) is a ``ValueError`` naming it, never
+    a hang or an endless read; ``FileNotFoundError`` if nothing is there."""
     source = str(path)
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
@@ -109,21 +109,34 @@ def _read_regular_file(path: Path, what: str) -> bytes:
     except OSError as exc:
         raise ValueError(f"{source}: cannot read the {what} file: {exc.strerror or exc}") from exc
     try:
-        info = os.fstat(fd)
-        if stat.S_ISDIR(info.st_mode):
-            raise ValueError(f"{source}: a directory, not a {what} file")
-        if not stat.S_ISREG(info.st_mode):
-            raise ValueError(f"{source}: not a regular file (a FIFO, socket or device)")
-        if info.st_size > MAX_FILE_BYTES:
-            raise ValueError(
-                f"{source}: {info.st_size} bytes; a {what} file has at most {MAX_FILE_BYTES}"
-            )
-        with os.fdopen(os.dup(fd), "rb") as f:
-            return f.read(MAX_FILE_BYTES + 1)
+        mode = os.fstat(fd).st_mode
     except OSError as exc:
-        raise ValueError(f"{source}: cannot read the {what} file: {exc.strerror or exc}") from exc
-    finally:
         os.close(fd)
+        raise ValueError(f"{source}: cannot read the {what} file: {exc.strerror or exc}") from exc
+    if stat.S_ISREG(mode):
+        return fd
+    os.close(fd)
+    if stat.S_ISDIR(mode):
+        raise ValueError(f"{source}: a directory, not a {what} file")
+    raise ValueError(f"{source}: not a regular file (a FIFO, socket or device)")
+
+
+def _read_regular_file(path: Path, what: str) -> bytes:
+    """At most ``MAX_FILE_BYTES + 1`` bytes of the regular file at ``path``
+    (``open_regular_file``); ``ValueError`` if it is larger."""
+    source = str(path)
+    with os.fdopen(open_regular_file(path, what), "rb") as f:
+        try:
+            size = os.fstat(f.fileno()).st_size
+            if size > MAX_FILE_BYTES:
+                raise ValueError(
+                    f"{source}: {size} bytes; a {what} file has at most {MAX_FILE_BYTES}"
+                )
+            return f.read(MAX_FILE_BYTES + 1)
+        except OSError as exc:
+            raise ValueError(
+                f"{source}: cannot read the {what} file: {exc.strerror or exc}"
+            ) from exc
 
 
 class _DuplicateJsonKey(Exception):
